@@ -1,0 +1,187 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""LinePose data model: everything is stored under one ``Scene.linepose`` pointer and saved in the .blend.
+
+Conventions (see DEVELOPERS.md):
+
+- 2D line endpoints are photo pixels: origin at the top-left corner, x right, y down, the centre of the
+  top-left pixel is (0.5, 0.5).
+- 3D line endpoints are Blender world coordinates in metres (object transforms already applied).
+- ``rotation`` / ``translation`` are the computer-vision pose world->camera ``x_c = R X + t`` (camera x right,
+  y down, z forward); ``rotation`` is stored row-major. The Blender camera is derived from them in
+  :func:`linepose_addon.camera.pose_to_blender_matrix_world`.
+- Focal length in millimetres refers to ``sensor_width_mm`` spanning the LARGER image side (Blender's
+  ``sensor_fit='AUTO'`` rule): ``f_px = focal_mm * max(width, height) / sensor_width_mm``.
+"""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from ..solver import Intrinsics
+
+
+class LinePoseLine2D(bpy.types.PropertyGroup):
+    uid: IntProperty(name="UID", description="Identifier of the line, unique within its photo", default=0)
+    p1: FloatVectorProperty(name="Start", size=2, description="Start point in photo pixels (top-left origin, y down)")
+    p2: FloatVectorProperty(name="End", size=2, description="End point in photo pixels (top-left origin, y down)")
+    select: BoolProperty(name="Select", default=False)
+
+
+class LinePoseLine3D(bpy.types.PropertyGroup):
+    uid: IntProperty(name="UID", description="Identifier of the line, unique within its photo", default=0)
+    p1: FloatVectorProperty(name="Start", size=3, subtype='XYZ', unit='LENGTH',
+                            description="Start point in world coordinates")
+    p2: FloatVectorProperty(name="End", size=3, subtype='XYZ', unit='LENGTH',
+                            description="End point in world coordinates")
+    source: StringProperty(name="Source", description="Name of the object the line was taken from")
+
+
+class LinePosePair(bpy.types.PropertyGroup):
+    line_2d_uid: IntProperty(name="2D Line", description="UID of the photo line")
+    line_3d_uid: IntProperty(name="3D Line", description="UID of the world line")
+    enabled: BoolProperty(name="Enabled", default=True, description="Use this pair when solving")
+    residual_px: FloatProperty(name="Residual", subtype='PIXEL', default=0.0,
+                               description="Distance of the reprojected 3D line to the photo line after the last solve")
+    inlier: BoolProperty(name="Inlier", default=False, description="The last solve kept this pair")
+
+
+def _poll_camera(_self, obj):
+    return obj.type == 'CAMERA'
+
+
+class LinePosePhoto(bpy.types.PropertyGroup):
+    # ``name`` is PropertyGroup's own StringProperty.
+    image: PointerProperty(name="Image", type=bpy.types.Image, description="The photograph")
+
+    # Intrinsics.
+    focal_unit: EnumProperty(
+        name="Focal Unit",
+        items=(
+            ('MM', "Millimetres", "Focal length in mm with the sensor width (of the larger image side) in mm"),
+            ('PX', "Pixels", "Focal length in pixels"),
+        ),
+        default='MM',
+    )
+    focal_mm: FloatProperty(name="Focal Length", default=50.0, min=0.01, soft_max=5000.0, subtype='DISTANCE_CAMERA',
+                            description="Focal length in millimetres")
+    sensor_width_mm: FloatProperty(name="Sensor Width", default=36.0, min=0.01, soft_max=200.0,
+                                   subtype='DISTANCE_CAMERA',
+                                   description="Sensor size along the larger image side, in millimetres")
+    focal_px: FloatProperty(name="Focal Length (px)", default=1000.0, min=0.01, subtype='PIXEL',
+                            description="Focal length in pixels")
+    use_custom_principal_point: BoolProperty(name="Custom Principal Point", default=False,
+                                             description="Use cx, cy instead of the image centre")
+    cx: FloatProperty(name="cx", subtype='PIXEL', description="Principal point x in pixels (from the left)")
+    cy: FloatProperty(name="cy", subtype='PIXEL', description="Principal point y in pixels (from the top)")
+    estimate_focal: BoolProperty(name="Estimate Focal Length", default=False,
+                                 description="Let the solver estimate the focal length too")
+    exif_focal_mm: FloatProperty(name="EXIF Focal Length", default=0.0, subtype='DISTANCE_CAMERA',
+                                 description="Focal length read from the JPEG's EXIF (0 = none)")
+    exif_focal_35mm: FloatProperty(name="EXIF 35 mm Equivalent", default=0.0, subtype='DISTANCE_CAMERA',
+                                   description="35 mm equivalent focal length read from the EXIF (0 = none)")
+
+    # Lines and pairs.
+    lines_2d: CollectionProperty(type=LinePoseLine2D)
+    active_line_2d_index: IntProperty(name="Active 2D Line", default=0)
+    lines_3d: CollectionProperty(type=LinePoseLine3D)
+    active_line_3d_index: IntProperty(name="Active 3D Line", default=0)
+    pairs: CollectionProperty(type=LinePosePair)
+    active_pair_index: IntProperty(name="Active Pair", default=0)
+
+    camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=_poll_camera,
+                            description="The Blender camera of this photo")
+
+    # Last solve.
+    solved: BoolProperty(name="Solved", default=False)
+    rms_px: FloatProperty(name="RMS", subtype='PIXEL', default=0.0)
+    n_inliers: IntProperty(name="Inliers", default=0)
+    iterations: IntProperty(name="Iterations", default=0)
+    method: StringProperty(name="Method")
+    rotation: FloatVectorProperty(name="Rotation", size=9, default=(1, 0, 0, 0, 1, 0, 0, 0, 1),
+                                  description="World->camera rotation R (row-major), x_c = R X + t")
+    translation: FloatVectorProperty(name="Translation", size=3, description="World->camera translation t")
+    solved_fx: FloatProperty(name="fx", subtype='PIXEL')
+    solved_fy: FloatProperty(name="fy", subtype='PIXEL')
+    solved_cx: FloatProperty(name="cx", subtype='PIXEL')
+    solved_cy: FloatProperty(name="cy", subtype='PIXEL')
+    std_position: FloatVectorProperty(name="σ Position", size=3, subtype='XYZ', unit='LENGTH',
+                                      description="Standard deviation of the camera position")
+    std_angles: FloatVectorProperty(name="σ Angles (°)", size=3,
+                                    description="Standard deviation of omega, phi, kappa in degrees")
+    std_focal: FloatProperty(name="σ Focal", subtype='PIXEL', description="Standard deviation of the focal length")
+
+
+class LinePoseSettings(bpy.types.PropertyGroup):
+    photos: CollectionProperty(type=LinePosePhoto)
+    active_photo_index: IntProperty(name="Active Photo", default=0)
+    snap_edges: BoolProperty(name="Snap to Edges", default=True,
+                             description="Refine drawn line endpoints to image edges")
+    live_solve: BoolProperty(name="Live Solve", default=False,
+                             description="Solve again whenever a line or pair changes")
+
+
+CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePhoto, LinePoseSettings)
+
+
+def register():
+    bpy.types.Scene.linepose = PointerProperty(type=LinePoseSettings)
+
+
+def unregister():
+    if hasattr(bpy.types.Scene, "linepose"):
+        del bpy.types.Scene.linepose
+
+
+# --- helpers ---------------------------------------------------------------------------------------------------
+
+class PhotoError(ValueError):
+    """A photo cannot be used as it is (no image, image not loadable); the message says why."""
+
+
+def image_size(photo) -> tuple[int, int]:
+    """(width, height) in pixels of the photo's image; PhotoError if there is none or it cannot be read."""
+    img = photo.image
+    if img is None:
+        raise PhotoError(f"Photo '{photo.name}' has no image")
+    w, h = int(img.size[0]), int(img.size[1])
+    if w <= 0 or h <= 0:
+        path = bpy.path.abspath(img.filepath) if img.filepath else img.name
+        raise PhotoError(f"Image of photo '{photo.name}' cannot be read (missing on disk?): {path}")
+    return w, h
+
+
+def photo_intrinsics(photo) -> Intrinsics:
+    """The photo's camera intrinsics as a ``solver.Intrinsics`` (from its settings and image size)."""
+    w, h = image_size(photo)
+    if photo.focal_unit == 'MM':
+        f = photo.focal_mm * max(w, h) / photo.sensor_width_mm
+    else:
+        f = photo.focal_px
+    if photo.use_custom_principal_point:
+        return Intrinsics(width=w, height=h, fx=f, fy=f, cx=photo.cx, cy=photo.cy)
+    return Intrinsics(width=w, height=h, fx=f, fy=f)
+
+
+def active_photo(context):
+    """The active ``LinePosePhoto`` of the context's scene, or None."""
+    scene = getattr(context, "scene", None)
+    settings = getattr(scene, "linepose", None) if scene is not None else None
+    if settings is None or not settings.photos:
+        return None
+    i = settings.active_photo_index
+    if 0 <= i < len(settings.photos):
+        return settings.photos[i]
+    return None
+
+
+def new_uid(collection) -> int:
+    """A uid not used by any item of ``collection`` (1 + the largest one, starting at 1)."""
+    return max((item.uid for item in collection), default=0) + 1
