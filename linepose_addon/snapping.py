@@ -1,0 +1,287 @@
+"""Sub-pixel edge snapping for drawn 2D segments (pure NumPy; no bpy import).
+
+Conventions (the project's, see DEVELOPERS.md): pixel coordinates have their origin at the top-left corner of
+the image, x right, y down; the centre of the top-left pixel is (0.5, 0.5). Grayscale arrays handled here are
+``(H, W)`` float arrays whose row 0 is the TOP row of the image (Blender stores ``Image.pixels`` bottom row
+first; :func:`image_gray` flips it once and caches the result).
+
+Method (:func:`refine_segment`): in a band around the drawn segment the image is smoothed (Gaussian, σ≈1 px)
+and differentiated; edge pixels are the local maxima of the gradient magnitude along the dominant gradient axis,
+located to sub-pixel precision by a parabola through the three magnitudes (Devernay's variant of Canny's
+non-maximum suppression). Only edge points whose gradient is nearly perpendicular to the segment count. The
+strongest straight edge is chosen by a deterministic RANSAC weighted by gradient magnitude, then refined by an
+iteratively re-weighted (Tukey) total-least-squares line fit. The drawn endpoints are projected onto that line,
+so the user's extent is kept. If there is no clear edge (too few edge points, not covering enough of the segment,
+too large a jump or turn) the segment is returned as drawn, with the reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ("SnapResult", "clear_cache", "gray_from_rgba", "image_gray", "refine_segment", "snap_on_image")
+
+
+@dataclass(frozen=True)
+class SnapResult:
+    """Outcome of :func:`refine_segment`.
+
+    p1, p2: (2,) float pixel coordinates (snapped, or as drawn when ``snapped`` is False).
+    snapped: whether an edge was found and used. reason: a short readable explanation.
+    fit_rms_px: RMS distance of the inlier edge points from the fitted line (0 when not snapped).
+    n_points: number of inlier edge points used. shift_px: (2,) distance each endpoint moved.
+    """
+
+    p1: np.ndarray
+    p2: np.ndarray
+    snapped: bool
+    reason: str
+    fit_rms_px: float = 0.0
+    n_points: int = 0
+    shift_px: tuple = (0.0, 0.0)
+
+
+def _gauss_kernel(sigma: float) -> np.ndarray:
+    r = max(1, int(np.ceil(3.0 * sigma)))
+    x = np.arange(-r, r + 1, dtype=np.float64)
+    k = np.exp(-0.5 * (x / sigma) ** 2)
+    return k / k.sum()
+
+
+def _smooth(a: np.ndarray, sigma: float) -> np.ndarray:
+    """Separable Gaussian blur of a (H, W) array with edge replication (shifted sums, no SciPy)."""
+    k = _gauss_kernel(sigma)
+    r = len(k) // 2
+    p = np.pad(a, ((0, 0), (r, r)), mode="edge")
+    out = np.zeros_like(a)
+    w = a.shape[1]
+    for i, ki in enumerate(k):
+        out += ki * p[:, i:i + w]
+    p = np.pad(out, ((r, r), (0, 0)), mode="edge")
+    out2 = np.zeros_like(a)
+    h = a.shape[0]
+    for i, ki in enumerate(k):
+        out2 += ki * p[i:i + h, :]
+    return out2
+
+
+def _edge_points(gray: np.ndarray, x0: int, y0: int, x1: int, y1: int, sigma: float):
+    """Sub-pixel edge points in the crop [y0:y1, x0:x1] of ``gray``.
+
+    Returns (pts (M,2) pixel coords, grad (M,2) gradient (d/dx, d/dy), mag (M,)).
+    """
+    pad = max(2, int(np.ceil(3.0 * sigma)) + 2)
+    h, w = gray.shape
+    cx0, cy0 = max(0, x0 - pad), max(0, y0 - pad)
+    cx1, cy1 = min(w, x1 + pad), min(h, y1 + pad)
+    crop = np.asarray(gray[cy0:cy1, cx0:cx1], dtype=np.float64)
+    if crop.shape[0] < 5 or crop.shape[1] < 5:
+        empty = np.zeros((0, 2))
+        return empty, empty, np.zeros(0)
+    s = _smooth(crop, sigma) if sigma > 0 else crop
+    gy, gx = np.gradient(s)
+    mag = np.hypot(gx, gy)
+    # interior only (need neighbours on both sides)
+    m = mag[1:-1, 1:-1]
+    gxi, gyi = gx[1:-1, 1:-1], gy[1:-1, 1:-1]
+    horiz = np.abs(gxi) >= np.abs(gyi)
+    left, right = mag[1:-1, :-2], mag[1:-1, 2:]
+    up, down = mag[:-2, 1:-1], mag[2:, 1:-1]
+    a = np.where(horiz, left, up)
+    c = np.where(horiz, right, down)
+    is_max = (m > a) & (m >= c) & (m > 0)
+    rr, cc = np.nonzero(is_max)
+    if rr.size == 0:
+        empty = np.zeros((0, 2))
+        return empty, empty, np.zeros(0)
+    av, bv, cv = a[rr, cc], m[rr, cc], c[rr, cc]
+    den = av - 2.0 * bv + cv
+    delta = np.where(den < 0, 0.5 * (av - cv) / np.where(den < 0, den, -1.0), 0.0)
+    delta = np.clip(delta, -0.5, 0.5)
+    hz = horiz[rr, cc]
+    # array index (row r, col c) of the crop interior -> pixel centre coords
+    px = cc + 1 + cx0 + 0.5 + np.where(hz, delta, 0.0)
+    py = rr + 1 + cy0 + 0.5 + np.where(hz, 0.0, delta)
+    pts = np.stack([px, py], axis=1)
+    grad = np.stack([gxi[rr, cc], gyi[rr, cc]], axis=1)
+    return pts, grad, bv
+
+
+def _tls_line(pts: np.ndarray, w: np.ndarray):
+    """Weighted total-least-squares line: returns (centroid (2,), unit direction (2,))."""
+    sw = w.sum()
+    c = (pts * w[:, None]).sum(0) / sw
+    d = pts - c
+    cov = (d * w[:, None]).T @ d / sw
+    _evals, evecs = np.linalg.eigh(cov)
+    return c, evecs[:, 1]
+
+
+def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
+                   min_contrast: float = 0.04, max_angle_deg: float = 12.0,
+                   min_coverage: float = 0.5) -> SnapResult:
+    """Snap a drawn segment to the strongest straight intensity edge nearby.
+
+    gray: (H, W) float image, row 0 = top, values ~0..1. p1, p2: (2,) drawn endpoints in pixels.
+    search_px: how far (perpendicular) from the drawn segment an edge may be. min_contrast: smallest
+    intensity step (0..1) treated as an edge. max_angle_deg: largest turn allowed. min_coverage: fraction of
+    the segment's length that must be supported by edge points.
+    """
+    gray = np.asarray(gray)
+    p1 = np.asarray(p1, dtype=np.float64).reshape(2)
+    p2 = np.asarray(p2, dtype=np.float64).reshape(2)
+    if gray.ndim != 2:
+        raise ValueError(f"gray must be a (H, W) array, got shape {gray.shape}")
+    v = p2 - p1
+    length = float(np.hypot(*v))
+
+    def keep(reason):
+        return SnapResult(p1.copy(), p2.copy(), False, reason)
+
+    if not np.all(np.isfinite(v)) or length < 6.0:
+        return keep("segment shorter than 6 px")
+    d = v / length
+    n = np.array([-d[1], d[0]])
+    h, w = gray.shape
+    m = search_px + 2.0
+    x0 = int(np.floor(min(p1[0], p2[0]) - m))
+    x1 = int(np.ceil(max(p1[0], p2[0]) + m))
+    y0 = int(np.floor(min(p1[1], p2[1]) - m))
+    y1 = int(np.ceil(max(p1[1], p2[1]) + m))
+    if x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
+        return keep("segment outside the image")
+    pts, grad, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
+    # the peak gradient of a step c blurred by sigma is c / (sqrt(2 pi) sigma)
+    thresh = min_contrast / (np.sqrt(2.0 * np.pi) * max(sigma, 0.5))
+    if len(pts):
+        rel = pts - p1
+        t = rel @ d
+        s = rel @ n
+        g_n = grad @ n
+        cos_ok = np.abs(g_n) >= np.cos(np.radians(max_angle_deg + 10.0)) * mag
+        sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
+        pts, mag, t, g_n = pts[sel], mag[sel], t[sel], g_n[sel]
+    if len(pts) < 5:
+        return keep("no clear edge near the segment")
+    # polarity: keep the sign carrying the larger total gradient
+    pos = g_n > 0
+    if mag[pos].sum() < mag[~pos].sum():
+        pos = ~pos
+    pts, mag, t = pts[pos], mag[pos], t[pos]
+    if len(pts) < 5:
+        return keep("no clear edge near the segment")
+
+    # RANSAC (deterministic) for the strongest straight edge, scored by gradient magnitude of inliers
+    rng = np.random.default_rng(12345)
+    inl_tol = 0.75
+    best_score, best = -1.0, None
+    k = len(pts)
+    n_hyp = min(200, k * (k - 1) // 2)
+    ii = rng.integers(0, k, size=(n_hyp, 2))
+    for a, b in ii:
+        if a == b:
+            continue
+        dd = pts[b] - pts[a]
+        ln = np.hypot(*dd)
+        if ln < 0.25 * length:
+            continue
+        dd = dd / ln
+        if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
+            continue
+        nn = np.array([-dd[1], dd[0]])
+        r = np.abs((pts - pts[a]) @ nn)
+        score = mag[r <= inl_tol].sum()
+        if score > best_score:
+            best_score, best = score, (pts[a].copy(), dd)
+    if best is None:
+        return keep("no straight edge along the segment")
+    c, dd = best
+    wts = np.ones(k)
+    inl = np.zeros(k, dtype=bool)
+    for _ in range(10):
+        nn = np.array([-dd[1], dd[0]])
+        r = (pts - c) @ nn
+        scale = 1.0
+        u = r / scale
+        wts = np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0) * mag
+        inl = np.abs(r) <= inl_tol
+        if wts.sum() <= 0 or inl.sum() < 3:
+            return keep("no straight edge along the segment")
+        c_new, dd_new = _tls_line(pts, wts)
+        if dd_new @ dd < 0:
+            dd_new = -dd_new
+        done = np.hypot(*(c_new - c)) < 1e-4 and abs(dd_new @ dd) > 1 - 1e-10
+        c, dd = c_new, dd_new
+        if done:
+            break
+    nn = np.array([-dd[1], dd[0]])
+    r = (pts - c) @ nn
+    inl = np.abs(r) <= inl_tol
+    n_in = int(inl.sum())
+    # coverage of the segment by inlier edge points, in 1-px bins along the drawn segment
+    nb = max(1, int(np.ceil(length)))
+    tb = np.clip(np.floor(t[inl]).astype(int), 0, nb - 1)
+    coverage = np.unique(tb).size / nb
+    if n_in < 5 or coverage < min_coverage:
+        return keep(f"edge covers only {coverage:.0%} of the segment")
+    if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
+        return keep("nearest edge turns too far from the drawn segment")
+    q1 = c + ((p1 - c) @ dd) * dd
+    q2 = c + ((p2 - c) @ dd) * dd
+    sh = (float(np.hypot(*(q1 - p1))), float(np.hypot(*(q2 - p2))))
+    if max(sh) > search_px + 1.0:
+        return keep("nearest edge is too far from the drawn segment")
+    fit_rms = float(np.sqrt(np.mean(r[inl] ** 2)))
+    return SnapResult(q1, q2, True, f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)",
+                      fit_rms, n_in, sh)
+
+
+# --- bpy Image wrapper (duck-typed: no bpy import needed) -------------------------------------------------
+
+_CACHE: dict = {}
+_CACHE_MAX = 4
+
+
+def gray_from_rgba(pixels: np.ndarray, width: int, height: int, channels: int = 4) -> np.ndarray:
+    """Blender-ordered flat pixels (bottom row first) -> (H, W) float32 luminance, row 0 = top."""
+    a = np.asarray(pixels, dtype=np.float32).reshape(height, width, channels)[::-1]
+    if channels >= 3:
+        g = 0.2126 * a[..., 0] + 0.7152 * a[..., 1] + 0.0722 * a[..., 2]
+    else:
+        g = a[..., 0]
+    return np.ascontiguousarray(g, dtype=np.float32)
+
+
+def _image_key(image):
+    return (image.name_full, tuple(image.size), image.filepath_raw, image.source,
+            bool(getattr(image, "is_dirty", False)))
+
+
+def image_gray(image) -> np.ndarray:
+    """(H, W) float32 grayscale of a bpy Image (row 0 = top), read once and cached per image state."""
+    key = _image_key(image)
+    g = _CACHE.get(key)
+    if g is not None:
+        return g
+    width, height = int(image.size[0]), int(image.size[1])
+    if width <= 0 or height <= 0:
+        raise ValueError(f"image '{image.name}' has no pixels (size {width}x{height})")
+    ch = int(image.channels)
+    buf = np.empty(width * height * ch, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    g = gray_from_rgba(buf, width, height, ch)
+    if len(_CACHE) >= _CACHE_MAX:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = g
+    return g
+
+
+def clear_cache() -> None:
+    _CACHE.clear()
+
+
+def snap_on_image(image, p1, p2, **kw) -> SnapResult:
+    """:func:`refine_segment` on a bpy Image (pixels read once, cached)."""
+    return refine_segment(image_gray(image), p1, p2, **kw)

@@ -1,0 +1,188 @@
+"""Edge snapping (linepose_addon/snapping.py): accuracy on anti-aliased renders with known edges.
+
+The pure function is loaded straight from its file (it imports no bpy); the bpy Image wrapper is checked
+with the bpy wheel (pixel rows bottom-first in Blender -> top-first here).
+Run with -s to see the measured RMS figure.
+"""
+
+import importlib.util
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def _load_snapping():
+    name = "linepose_snapping_under_test"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, ROOT / "linepose_addon" / "snapping.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+snapping = _load_snapping()
+
+
+def render_polygons(w, h, polys, ss=8, bg=0.15, noise=0.01, seed=0):
+    """Anti-aliased render of filled convex polygons (ss x ss supersampling, box filter) + Gaussian noise.
+
+    polys: list of (verts (K, 2) pixel coords, top-left origin / y down, value 0..1). Returns (h, w), row 0 = top.
+    """
+    ys = (np.arange(h * ss) + 0.5) / ss
+    xs = (np.arange(w * ss) + 0.5) / ss
+    X, Y = np.meshgrid(xs, ys)
+    img = np.full(X.shape, bg)
+    for verts, val in polys:
+        v = np.asarray(verts, dtype=float)
+        k = len(v)
+        area = 0.5 * sum(v[i, 0] * v[(i + 1) % k, 1] - v[(i + 1) % k, 0] * v[i, 1] for i in range(k))
+        inside = np.ones(X.shape, bool)
+        for i in range(k):
+            a, b = v[i], v[(i + 1) % k]
+            cr = (b[0] - a[0]) * (Y - a[1]) - (b[1] - a[1]) * (X - a[0])
+            inside &= (cr >= 0) if area > 0 else (cr <= 0)
+        img[inside] = val
+    img = img.reshape(h, ss, w, ss).mean(axis=(1, 3))
+    return img + np.random.default_rng(seed).normal(0.0, noise, img.shape)
+
+
+def _scene(seed=1):
+    rng = np.random.default_rng(seed)
+    polys = []
+    for k in range(3):
+        c = np.array([110.0 + 210.0 * k, 240.0]) + rng.normal(0, 8, 2)
+        nv = 5 + k
+        ang = rng.uniform(0, 2 * np.pi) + np.arange(nv) * 2 * np.pi / nv + rng.uniform(-0.15, 0.15, nv)
+        rad = rng.uniform(70, 90, nv)
+        polys.append((c + np.stack([np.cos(ang) * rad, np.sin(ang) * rad], 1), rng.uniform(0.45, 0.9)))
+    return render_polygons(640, 480, polys, seed=seed), polys
+
+
+def _snap_errors(img, polys, rng, max_off=4.0, trials=8):
+    errs, n_total, n_snapped = [], 0, 0
+    for verts, _ in polys:
+        k = len(verts)
+        for i in range(k):
+            a, b = verts[i], verts[(i + 1) % k]
+            length = np.hypot(*(b - a))
+            d = (b - a) / length
+            n = np.array([-d[1], d[0]])
+            for _ in range(trials):
+                e = rng.uniform(-max_off, max_off, 2)
+                q1 = a + 0.15 * (b - a) + e[0] * n
+                q2 = a + 0.85 * (b - a) + e[1] * n
+                r = snapping.refine_segment(img, q1, q2)
+                n_total += 1
+                if r.snapped:
+                    n_snapped += 1
+                    for p in (r.p1, r.p2, 0.5 * (r.p1 + r.p2)):
+                        errs.append((p - a) @ n)
+    return np.array(errs), n_snapped, n_total
+
+
+def test_snap_accuracy_within_03px_rms():
+    img, polys = _scene(seed=1)
+    errs, n_snapped, n_total = _snap_errors(img, polys, np.random.default_rng(7))
+    rms = float(np.sqrt(np.mean(errs ** 2)))
+    print(f"\nsnapping: {n_snapped}/{n_total} segments snapped (drawn up to 4 px off), "
+          f"RMS distance from the true edge {rms:.3f} px, max {np.abs(errs).max():.3f} px")
+    assert n_snapped >= 0.9 * n_total
+    assert rms <= 0.3
+
+
+def test_drawn_error_is_actually_reduced():
+    img, polys = _scene(seed=2)
+    verts = polys[0][0]
+    a, b = verts[0], verts[1]
+    d = (b - a) / np.hypot(*(b - a))
+    n = np.array([-d[1], d[0]])
+    q1, q2 = a + 0.2 * (b - a) + 3.5 * n, a + 0.8 * (b - a) - 2.5 * n
+    r = snapping.refine_segment(img, q1, q2)
+    assert r.snapped, r.reason
+    assert abs((r.p1 - a) @ n) < 0.3 and abs((r.p2 - a) @ n) < 0.3
+    # the user's extent is kept: endpoints move only perpendicular (within the drawn tilt)
+    assert abs((r.p1 - q1) @ d) < 0.5 and abs((r.p2 - q2) @ d) < 0.5
+
+
+def test_axis_aligned_edges_subpixel():
+    img = render_polygons(200, 200, [(np.array([[50.3, 40.0], [150.3, 40.0], [150.3, 160.7], [50.3, 160.7]]),
+                                      0.8)])
+    r = snapping.refine_segment(img, (54.0, 60.0), (46.0, 140.0))
+    assert r.snapped, r.reason
+    assert abs(r.p1[0] - 50.3) < 0.15 and abs(r.p2[0] - 50.3) < 0.15
+    r = snapping.refine_segment(img, (80.0, 163.9), (120.0, 157.0))
+    assert r.snapped, r.reason
+    assert abs(r.p1[1] - 160.7) < 0.15 and abs(r.p2[1] - 160.7) < 0.15
+
+
+def test_no_edge_keeps_segment_as_drawn():
+    flat = np.full((100, 100), 0.5) + np.random.default_rng(3).normal(0, 0.01, (100, 100))
+    r = snapping.refine_segment(flat, (10.0, 10.0), (90.0, 80.0))
+    assert not r.snapped
+    assert np.allclose(r.p1, (10, 10)) and np.allclose(r.p2, (90, 80))
+    assert "edge" in r.reason
+
+
+def test_edge_beyond_search_band_is_not_taken():
+    img = render_polygons(120, 120, [(np.array([[60.0, 0.0], [120.0, 0.0], [120.0, 120.0], [60.0, 120.0]]), 0.9)])
+    r = snapping.refine_segment(img, (48.0, 20.0), (48.0, 100.0), search_px=6.0)   # 12 px away
+    assert not r.snapped
+    assert np.allclose(r.p1, (48, 20))
+
+
+def test_strongest_of_two_parallel_edges():
+    # a faint step at x=40 and a strong one at x=44: a segment drawn at 42 goes to the strong one
+    w = h = 100
+    x = np.arange(w) + 0.5
+    row = 0.1 + 0.1 * (x > 40.0) + 0.6 * (x > 44.0)
+    img = np.tile(row, (h, 1))
+    r = snapping.refine_segment(img, (42.0, 10.0), (42.0, 90.0))
+    assert r.snapped, r.reason
+    assert abs(r.p1[0] - 44.0) < 0.2
+
+
+def test_short_or_outside_segment_unchanged():
+    img, _ = _scene(seed=1)
+    assert not snapping.refine_segment(img, (10, 10), (12, 11)).snapped
+    assert not snapping.refine_segment(img, (-50, -50), (-20, -60)).snapped
+    with pytest.raises(ValueError):
+        snapping.refine_segment(np.zeros((4, 4, 3)), (0, 0), (3, 3))
+
+
+def test_gray_from_blender_pixels_flips_rows():
+    w, h = 6, 4
+    top_first = np.zeros((h, w, 4), np.float32)
+    top_first[0, :, :3] = 1.0        # the top row is white
+    top_first[..., 3] = 1.0
+    blender_order = top_first[::-1].ravel()   # Blender stores the bottom row first
+    g = snapping.gray_from_rgba(blender_order, w, h, 4)
+    assert g.shape == (h, w)
+    assert np.allclose(g[0], 1.0) and np.allclose(g[1:], 0.0)
+
+
+def test_bpy_image_wrapper_orientation():
+    bpy = pytest.importorskip("bpy")
+    w, h = 160, 120
+    img = render_polygons(w, h, [(np.array([[0.0, 0.0], [160.0, 0.0], [160.0, 30.4], [0.0, 30.4]]), 0.9)])
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[..., :3] = img[..., None]
+    im = bpy.data.images.new("snap_test", w, h, alpha=True, float_buffer=True)
+    try:
+        im.pixels.foreach_set(rgba[::-1].ravel())
+        snapping.clear_cache()
+        g = snapping.image_gray(im)
+        assert g.shape == (h, w)
+        assert np.allclose(g, img, atol=1e-4)
+        assert snapping.image_gray(im) is g           # cached
+        r = snapping.snap_on_image(im, (20.0, 33.0), (140.0, 28.0))
+        assert r.snapped, r.reason
+        assert abs(r.p1[1] - 30.4) < 0.15 and abs(r.p2[1] - 30.4) < 0.15
+    finally:
+        bpy.data.images.remove(im)
+        snapping.clear_cache()
