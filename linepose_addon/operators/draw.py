@@ -1,0 +1,458 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The line drawing tool of the Image Editor (a modal operator).
+
+- left-drag on the photo draws a 2D line (snapped to the nearest edge on release when Scene.linepose.snap_edges);
+- left-drag starting near an endpoint moves that endpoint (Shift: draw a new line anyway);
+- left-click on a line selects it (makes it the active 2D line); a click on empty photo deselects;
+- X / Delete deletes the selected line (and the pairs that use it); Ctrl+Z / Ctrl+Shift+Z undo / redo;
+- wheel, middle mouse, Ctrl/Shift + wheel, trackpad, the sidebar and other areas keep working (events pass through);
+- Esc or right-click leaves the tool.
+
+Endpoints are stored in photo pixels (top-left origin, y down, pixel centres at +0.5), independent of zoom and
+pan: region pixels <-> Image Editor view space (UV 0..1, v up) through ``region.view2d``, then
+``x = u * width``, ``y = (1 - v) * height``.
+
+Live solve: with Scene.linepose.live_solve on and enough enabled pairs, the photo is solved again on every mouse
+move while an endpoint of a paired line is dragged (from the last pose, so it is fast) and the overlay follows.
+"""
+
+import time
+
+import bpy
+
+from .. import snapping
+from ..overlay import timing
+from ..overlay.common import image_to_region, region_to_image
+from ..properties import active_photo, new_uid
+
+ENDPOINT_HIT_PX = 10.0   # grab radius of an endpoint, region pixels
+LINE_HIT_PX = 6.0        # click distance selecting a line, region pixels
+MIN_DRAG_PX = 5.0        # shorter drags are clicks
+LIVE_MIN_PAIRS = 4
+
+# what the overlay needs to know about the running tool (one tool at a time)
+STATE = {"running": False, "hover_uid": None, "hover_end": None, "last_snap": ""}
+
+
+# --- coordinates ------------------------------------------------------------------------------------------------
+
+def _dist_point_segment(p, a, b):
+    ax, ay = a
+    bx, by = b
+    px, py = p
+    dx, dy = bx - ax, by - ay
+    ll = dx * dx + dy * dy
+    t = 0.0 if ll <= 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / ll))
+    qx, qy = ax + t * dx, ay + t * dy
+    return ((px - qx) ** 2 + (py - qy) ** 2) ** 0.5
+
+
+def hit_test(photo, region, size, mx, my):
+    """(uid, end) under the region point: end is 1 / 2 for an endpoint, 0 for the line body; (None, None)."""
+    best = (None, None, ENDPOINT_HIT_PX)
+    body = (None, LINE_HIT_PX)
+    for line in photo.lines_2d:
+        a = image_to_region(region, size, *line.p1)
+        b = image_to_region(region, size, *line.p2)
+        for end, q in ((1, a), (2, b)):
+            d = ((q[0] - mx) ** 2 + (q[1] - my) ** 2) ** 0.5
+            if d <= best[2]:
+                best = (line.uid, end, d)
+        d = _dist_point_segment((mx, my), a, b)
+        if d <= body[1]:
+            body = (line.uid, d)
+    if best[0] is not None:
+        return best[0], best[1]
+    if body[0] is not None:
+        return body[0], 0
+    return None, None
+
+
+def line_index(photo, uid):
+    for i, line in enumerate(photo.lines_2d):
+        if line.uid == uid:
+            return i
+    return -1
+
+
+def select_line(photo, uid):
+    """Make the line with ``uid`` the only selected and the active one (uid None: deselect all)."""
+    for i, line in enumerate(photo.lines_2d):
+        line.select = line.uid == uid
+        if line.uid == uid:
+            photo.active_line_2d_index = i
+
+
+def delete_line(photo, uid):
+    """Remove a 2D line and the pairs using it (headless.remove_line_2d). Returns the number of pairs removed."""
+    from .. import headless
+
+    if line_index(photo, uid) < 0:
+        return 0
+    n = sum(1 for p in photo.pairs if p.line_2d_uid == uid)
+    headless.remove_line_2d(photo, uid)
+    return n
+
+
+def snap_line(scene, photo, line):
+    """Snap a line of ``photo`` to the nearest image edge if Scene.linepose.snap_edges. Returns the reason text."""
+    if not scene.linepose.snap_edges or photo.image is None:
+        return ""
+    try:
+        res = snapping.snap_on_image(photo.image, tuple(line.p1), tuple(line.p2))
+    except ValueError as exc:
+        return str(exc)
+    if res.snapped:
+        line.p1 = tuple(res.p1)
+        line.p2 = tuple(res.p2)
+    return res.reason
+
+
+# --- live solve -------------------------------------------------------------------------------------------------
+
+def enabled_pair_count(photo):
+    return sum(1 for p in photo.pairs if p.enabled)
+
+
+def live_solve(scene, photo):
+    """Solve the photo again (live mode). Returns an error text or "" (errors never raise: the user is dragging)."""
+    from .. import headless
+    from ..solver import SolverError
+
+    if enabled_pair_count(photo) < LIVE_MIN_PAIRS:
+        return f"live solve needs {LIVE_MIN_PAIRS} enabled pairs"
+    try:
+        headless.solve_photo(scene, photo, use_last_pose=True)
+    except (SolverError, headless.LinePoseError, ValueError) as exc:
+        return str(exc)
+    return ""
+
+
+def line_is_paired(photo, uid):
+    return any(p.line_2d_uid == uid and p.enabled for p in photo.pairs)
+
+
+# --- the operator -----------------------------------------------------------------------------------------------
+
+def _area_region_under_mouse(context, event):
+    """(area, WINDOW region) of an Image Editor under the mouse, or (None, None) (also over its sidebar etc.)."""
+    mx, my = event.mouse_x, event.mouse_y
+    for area in context.window.screen.areas:
+        if area.type != 'IMAGE_EDITOR':
+            continue
+        if not (area.x <= mx < area.x + area.width and area.y <= my < area.y + area.height):
+            continue
+        win = None
+        for region in area.regions:
+            inside = region.x <= mx < region.x + region.width and region.y <= my < region.y + region.height
+            if region.type == 'WINDOW':
+                win = region if inside else None
+            elif inside and region.width > 1 and region.height > 1:
+                return None, None   # over the sidebar, header, toolbar: not ours
+        return (area, win) if win is not None else (None, None)
+    return None, None
+
+
+STATUS = ("LinePose: drag to draw a line · drag an end to move it (Shift: new line) · click to select · "
+          "X delete · Ctrl+Z undo · wheel/MMB zoom & pan · Esc / right-click to leave")
+
+
+class LINEPOSE_OT_draw_lines(bpy.types.Operator):
+    """Draw and edit 2D lines on the photo in the Image Editor"""
+
+    bl_idname = "linepose.draw_lines"
+    bl_label = "Draw Lines"
+    bl_options = {'REGISTER'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        if context.area is None or context.area.type != 'IMAGE_EDITOR':
+            cls.poll_message_set("Use it in an Image Editor")
+            return False
+        photo = active_photo(context)
+        if photo is None:
+            cls.poll_message_set("Add a photo first")
+            return False
+        if photo.image is None or photo.image.size[0] <= 0:
+            cls.poll_message_set("The active photo has no readable image")
+            return False
+        if STATE["running"]:
+            cls.poll_message_set("The line tool is already running")
+            return False
+        return True
+
+    def invoke(self, context, event):
+        photo = active_photo(context)
+        space = context.space_data
+        if space.image != photo.image:
+            space.image = photo.image
+        self._mode = None          # None | 'NEW' | 'MOVE'
+        self._uid = None
+        self._end = 0
+        self._press = (0.0, 0.0)
+        self._orig = None
+        self._region_ptr = 0
+        STATE.update(running=True, hover_uid=None, hover_end=None, last_snap="")
+        context.workspace.status_text_set(STATUS)
+        context.window_manager.modal_handler_add(self)
+        _redraw(context)
+        return {'RUNNING_MODAL'}
+
+    # -- helpers
+    def _finish(self, context):
+        STATE.update(running=False, hover_uid=None, hover_end=None)
+        context.workspace.status_text_set(None)
+        _redraw(context)
+
+    def _photo_and_size(self, context):
+        photo = active_photo(context)
+        if photo is None or photo.image is None:
+            return None, None
+        w, h = photo.image.size[:]
+        if w <= 0 or h <= 0:
+            return None, None
+        return photo, (w, h)
+
+    def _find_region(self, context):
+        for area in context.window.screen.areas:
+            for region in area.regions:
+                if region.as_pointer() == self._region_ptr:
+                    return region
+        return None
+
+    def _line(self, photo):
+        i = line_index(photo, self._uid)
+        return photo.lines_2d[i] if i >= 0 else None
+
+    # -- events
+    def modal(self, context, event):
+        photo, size = self._photo_and_size(context)
+        if photo is None:
+            self._finish(context)
+            return {'CANCELLED'}
+
+        if self._mode is not None:
+            return self._modal_drag(context, event, photo, size)
+
+        if event.type in {'ESC', 'RIGHTMOUSE'} and event.value == 'PRESS':
+            area, region = _area_region_under_mouse(context, event)
+            if event.type == 'ESC' or region is not None:
+                self._finish(context)
+                return {'FINISHED'}
+            return {'PASS_THROUGH'}
+
+        area, region = _area_region_under_mouse(context, event)
+        if region is None:
+            return {'PASS_THROUGH'}
+        mx, my = event.mouse_x - region.x, event.mouse_y - region.y
+
+        if event.type == 'MOUSEMOVE':
+            uid, end = hit_test(photo, region, size, mx, my)
+            if (uid, end) != (STATE["hover_uid"], STATE["hover_end"]):
+                STATE.update(hover_uid=uid, hover_end=end)
+                area.tag_redraw()
+            return {'PASS_THROUGH'}
+
+        if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and not (event.ctrl or event.alt):
+            uid, end = hit_test(photo, region, size, mx, my)
+            self._press = (mx, my)
+            self._region_ptr = region.as_pointer()
+            if uid is not None and end in (1, 2) and not event.shift:
+                line = self._line_by_uid(photo, uid)
+                self._mode, self._uid, self._end = 'MOVE', uid, end
+                self._orig = (tuple(line.p1), tuple(line.p2))
+                select_line(photo, uid)
+            else:
+                self._mode, self._uid, self._end = 'NEW', uid, 2   # uid: the line clicked (if no drag follows)
+                self._orig = None
+            area.tag_redraw()
+            return {'RUNNING_MODAL'}
+
+        if event.type in {'X', 'DEL'} and event.value == 'PRESS' and not (event.ctrl or event.alt or event.shift):
+            sel = [line.uid for line in photo.lines_2d if line.select]
+            if not sel:
+                self.report({'INFO'}, "No line selected")
+                return {'RUNNING_MODAL'}
+            n_pairs = sum(delete_line(photo, uid) for uid in sel)
+            msg = f"Deleted {len(sel)} line(s)" + (f" and {n_pairs} pair(s)" if n_pairs else "")
+            self.report({'INFO'}, msg)
+            bpy.ops.ed.undo_push(message="LinePose: delete line")
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+
+        return {'PASS_THROUGH'}
+
+    @staticmethod
+    def _line_by_uid(photo, uid):
+        i = line_index(photo, uid)
+        return photo.lines_2d[i] if i >= 0 else None
+
+    def _modal_drag(self, context, event, photo, size):
+        region = self._find_region(context)
+        if region is None:
+            self._mode = None
+            return {'RUNNING_MODAL'}
+        mx, my = event.mouse_x - region.x, event.mouse_y - region.y
+        scene = context.scene
+
+        if event.type in {'ESC', 'RIGHTMOUSE'} and event.value == 'PRESS':
+            self._cancel_drag(photo)
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+
+        if event.type in {'MOUSEMOVE', 'INBETWEEN_MOUSEMOVE'}:
+            t_event = time.perf_counter()
+            moved = ((mx - self._press[0]) ** 2 + (my - self._press[1]) ** 2) ** 0.5
+            if self._mode == 'NEW' and self._orig is None:
+                if moved < MIN_DRAG_PX:
+                    return {'RUNNING_MODAL'}
+                # the drag became a new line
+                p = region_to_image(region, size, *self._press)
+                line = photo.lines_2d.add()
+                line.uid = new_uid(photo.lines_2d)
+                line.p1 = p
+                line.p2 = p
+                self._uid = line.uid
+                self._orig = "new"
+                select_line(photo, line.uid)
+            line = self._line(photo)
+            if line is None:
+                self._mode = None
+                return {'RUNNING_MODAL'}
+            q = region_to_image(region, size, mx, my)
+            if self._end == 1:
+                line.p1 = q
+            else:
+                line.p2 = q
+            if scene.linepose.live_solve and line_is_paired(photo, line.uid):
+                STATE["last_snap"] = live_solve(scene, photo)
+            timing.mark_event(t_event)
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+
+        if event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
+            mode, orig = self._mode, self._orig
+            self._mode = None
+            if mode == 'NEW' and orig is None:
+                # a click: select the line under the mouse, or deselect all
+                select_line(photo, self._uid)
+                _redraw(context)
+                return {'RUNNING_MODAL'}
+            line = self._line(photo)
+            if line is None:
+                return {'RUNNING_MODAL'}
+            a = image_to_region(region, size, *line.p1)
+            b = image_to_region(region, size, *line.p2)
+            if mode == 'NEW' and ((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5 < MIN_DRAG_PX:
+                delete_line(photo, line.uid)
+                _redraw(context)
+                return {'RUNNING_MODAL'}
+            reason = snap_line(scene, photo, line)
+            STATE["last_snap"] = reason
+            if scene.linepose.live_solve and line_is_paired(photo, line.uid):
+                err = live_solve(scene, photo)
+                if err:
+                    STATE["last_snap"] = err
+            bpy.ops.ed.undo_push(message="LinePose: draw line" if mode == 'NEW' else "LinePose: move line end")
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+
+        if event.type in {'WHEELUPMOUSE', 'WHEELDOWNMOUSE', 'MIDDLEMOUSE', 'TRACKPADPAN', 'TRACKPADZOOM'}:
+            return {'PASS_THROUGH'}
+        return {'RUNNING_MODAL'}
+
+    def _cancel_drag(self, photo):
+        mode, orig = self._mode, self._orig
+        self._mode = None
+        line = self._line(photo)
+        if line is None:
+            return
+        if mode == 'NEW' and orig == "new":
+            delete_line(photo, line.uid)
+        elif mode == 'MOVE' and orig:
+            line.p1, line.p2 = orig
+
+    def cancel(self, context):
+        self._finish(context)
+
+
+class LINEPOSE_OT_delete_line_2d(bpy.types.Operator):
+    """Delete the selected 2D lines of the active photo (and the pairs that use them)"""
+
+    bl_idname = "linepose.delete_line_2d"
+    bl_label = "Delete 2D Line"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = active_photo(context)
+        if photo is None:
+            cls.poll_message_set("Add a photo first")
+            return False
+        if not photo.lines_2d:
+            cls.poll_message_set("The photo has no 2D lines")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = active_photo(context)
+        sel = [line.uid for line in photo.lines_2d if line.select]
+        if not sel and 0 <= photo.active_line_2d_index < len(photo.lines_2d):
+            sel = [photo.lines_2d[photo.active_line_2d_index].uid]
+        if not sel:
+            self.report({'ERROR'}, "No 2D line selected")
+            return {'CANCELLED'}
+        n_pairs = sum(delete_line(photo, uid) for uid in sel)
+        self.report({'INFO'}, f"Deleted {len(sel)} line(s)" + (f" and {n_pairs} pair(s)" if n_pairs else ""))
+        _redraw(context)
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_snap_line_2d(bpy.types.Operator):
+    """Snap the active 2D line to the nearest straight edge of the photo"""
+
+    bl_idname = "linepose.snap_line_2d"
+    bl_label = "Snap Line to Edge"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = active_photo(context)
+        if photo is None or not photo.lines_2d:
+            cls.poll_message_set("Draw a 2D line first")
+            return False
+        if photo.image is None:
+            cls.poll_message_set("The active photo has no image")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = active_photo(context)
+        i = photo.active_line_2d_index
+        if not 0 <= i < len(photo.lines_2d):
+            self.report({'ERROR'}, "No active 2D line")
+            return {'CANCELLED'}
+        line = photo.lines_2d[i]
+        res = snapping.snap_on_image(photo.image, tuple(line.p1), tuple(line.p2))
+        if not res.snapped:
+            self.report({'WARNING'}, f"Line kept as drawn: {res.reason}")
+            return {'CANCELLED'}
+        line.p1, line.p2 = tuple(res.p1), tuple(res.p2)
+        self.report({'INFO'}, f"Snapped: moved {max(res.shift_px):.2f} px ({res.reason})")
+        _redraw(context)
+        return {'FINISHED'}
+
+
+def _redraw(context):
+    wm = context.window_manager
+    for window in wm.windows:
+        for area in window.screen.areas:
+            if area.type in {'IMAGE_EDITOR', 'VIEW_3D'}:
+                area.tag_redraw()
+
+
+CLASSES = (LINEPOSE_OT_draw_lines, LINEPOSE_OT_delete_line_2d, LINEPOSE_OT_snap_line_2d)
+
+
+def unregister():
+    STATE.update(running=False, hover_uid=None, hover_end=None)

@@ -1,0 +1,43 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What both overlays and the panels share: pair numbering and colours (no gpu here)."""
+
+PALETTE = (
+    (0.95, 0.55, 0.10), (0.20, 0.75, 0.95), (0.55, 0.90, 0.25), (0.95, 0.35, 0.75),
+    (1.00, 0.85, 0.20), (0.55, 0.45, 1.00), (0.20, 0.90, 0.70), (1.00, 0.55, 0.55),
+    (0.75, 0.60, 0.35), (0.40, 0.65, 1.00), (0.85, 1.00, 0.45), (0.95, 0.65, 1.00),
+)
+UNPAIRED = (0.85, 0.85, 0.85)
+REPROJECTED = (0.10, 1.00, 1.00)
+OUTLIER = (1.00, 0.15, 0.15)
+ACTIVE = (1.00, 1.00, 1.00)
+
+
+def pair_color(index):
+    """Colour of pair number ``index + 1``."""
+    return PALETTE[index % len(PALETTE)]
+
+
+def pair_maps(photo):
+    """({line_2d_uid: pair index}, {line_3d_uid: pair index}); the pair number shown is index + 1.
+
+    A line used by several pairs maps to its first one.
+    """
+    by2, by3 = {}, {}
+    for i, pair in enumerate(photo.pairs):
+        by2.setdefault(pair.line_2d_uid, i)
+        by3.setdefault(pair.line_3d_uid, i)
+    return by2, by3
+
+
+def region_to_image(region, size, x, y):
+    """Region pixel (x, y) -> photo pixel (top-left origin, y down). size = (width, height) of the photo.
+
+    The Image Editor's view space is the image's UV space (0..1, v up): x = u * width, y = (1 - v) * height.
+    """
+    u, v = region.view2d.region_to_view(x, y)
+    return u * size[0], (1.0 - v) * size[1]
+
+
+def image_to_region(region, size, px, py):
+    """Photo pixel -> region pixel (not clipped: may lie outside the region)."""
+    return region.view2d.view_to_region(px / size[0], 1.0 - py / size[1], clip=False)

@@ -1,0 +1,180 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Image Editor overlay (POST_PIXEL): the photo's 2D lines, their pair numbers, and after a solve the paired 3D
+lines projected through the solved camera with each pair's residual (outliers red).
+
+Drawn only when the editor shows the active photo's image. Shaders: 'POLYLINE_UNIFORM_COLOR' (lines, widths) and
+text with blf — both exist in Blender 4.2 and 5.x.
+"""
+
+import blf
+import gpu
+import numpy as np
+from gpu_extras.batch import batch_for_shader
+
+from ..properties import active_photo
+from ..solver import Intrinsics
+from ..solver.geometry import project_points
+from . import common, timing
+
+_shader = {}
+
+
+def polyline_shader():
+    sh = _shader.get("poly")
+    if sh is None:
+        sh = _shader["poly"] = gpu.shader.from_builtin('POLYLINE_UNIFORM_COLOR')
+    return sh
+
+
+def draw_segments(segs, color, width, alpha=1.0):
+    """segs: list of ((x1, y1), (x2, y2)) region pixels (or 3D points in POST_VIEW)."""
+    if not segs:
+        return
+    coords = []
+    for a, b in segs:
+        coords.append((a[0], a[1], a[2] if len(a) > 2 else 0.0))
+        coords.append((b[0], b[1], b[2] if len(b) > 2 else 0.0))
+    sh = polyline_shader()
+    batch = batch_for_shader(sh, 'LINES', {"pos": coords})
+    sh.bind()
+    sh.uniform_float("viewportSize", gpu.state.viewport_get()[2:])
+    sh.uniform_float("lineWidth", width)
+    sh.uniform_float("color", (*color[:3], alpha))
+    batch.draw(sh)
+
+
+def squares(points, half):
+    """Outline squares (as segments) around region points."""
+    segs = []
+    for x, y in points:
+        a, b, c, d = (x - half, y - half), (x + half, y - half), (x + half, y + half), (x - half, y + half)
+        segs += [(a, b), (b, c), (c, d), (d, a)]
+    return segs
+
+
+def text(x, y, s, color, size=13):
+    font = 0
+    blf.size(font, size)
+    blf.color(font, *color[:3], 1.0)
+    blf.enable(font, blf.SHADOW)
+    blf.shadow(font, 3, 0.0, 0.0, 0.0, 0.9)
+    blf.shadow_offset(font, 1, -1)
+    blf.position(font, x, y, 0)
+    blf.draw(font, s)
+    blf.disable(font, blf.SHADOW)
+
+
+def solved_intrinsics(photo):
+    w, h = photo.image.size[:]
+    return Intrinsics(width=w, height=h, fx=photo.solved_fx, fy=photo.solved_fy or photo.solved_fx,
+                      cx=photo.solved_cx, cy=photo.solved_cy)
+
+
+def reproject_segment(R, t, K, p1, p2, z_min=1e-3):
+    """World segment -> (2, 2) photo pixels, clipped to the part in front of the camera; None if behind."""
+    X = np.array([p1, p2], dtype=float)
+    z = (X @ R.T + t)[:, 2]
+    if z[0] <= z_min and z[1] <= z_min:
+        return None
+    if z[0] <= z_min or z[1] <= z_min:
+        s = (z_min - z[0]) / (z[1] - z[0])
+        Xc = X[0] + s * (X[1] - X[0])
+        if z[0] <= z_min:
+            X[0] = Xc
+        else:
+            X[1] = Xc
+    return project_points(R, t, K, X)
+
+
+def reprojections(photo):
+    """[(pair index, (2,2) px, residual, inlier, enabled)] of the paired 3D lines after a solve."""
+    if not photo.solved or photo.image is None or photo.solved_fx <= 0:
+        return []
+    R = np.array(photo.rotation, dtype=float).reshape(3, 3)
+    t = np.array(photo.translation, dtype=float)
+    K = solved_intrinsics(photo)
+    lines3 = {ln.uid: ln for ln in photo.lines_3d}
+    out = []
+    for i, pair in enumerate(photo.pairs):
+        ln = lines3.get(pair.line_3d_uid)
+        if ln is None:
+            continue
+        uv = reproject_segment(R, t, K, tuple(ln.p1), tuple(ln.p2))
+        if uv is None or not np.all(np.isfinite(uv)):
+            continue
+        out.append((i, uv, pair.residual_px, pair.inlier, pair.enabled))
+    return out
+
+
+def draw_image_overlay():
+    import bpy
+
+    context = bpy.context
+    try:
+        _draw(context)
+    finally:
+        timing.frame_drawn()
+
+
+def _draw(context):
+    from ..operators.draw import STATE
+
+    space = context.space_data
+    region = context.region
+    photo = active_photo(context)
+    if photo is None or photo.image is None or space is None or space.image != photo.image:
+        return
+    size = photo.image.size[:]
+    if size[0] <= 0 or size[1] <= 0:
+        return
+    to_reg = common.image_to_region
+    by2, _by3 = common.pair_maps(photo)
+    ui = context.preferences.view.ui_scale
+    gpu.state.blend_set('ALPHA')
+
+    # reprojected 3D lines first (under the drawn ones)
+    for i, uv, res, inlier, enabled in reprojections(photo):
+        a = to_reg(region, size, *uv[0])
+        b = to_reg(region, size, *uv[1])
+        col = common.REPROJECTED if inlier else common.OUTLIER
+        draw_segments([(a, b)], col, 1.5 * ui, alpha=0.95 if enabled else 0.4)
+        mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+        text(mx + 6 * ui, my - 16 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col, int(11 * ui))
+
+    active_i = photo.active_line_2d_index
+    handles, handles_sel = [], []
+    for k, line in enumerate(photo.lines_2d):
+        a = to_reg(region, size, *line.p1)
+        b = to_reg(region, size, *line.p2)
+        pi = by2.get(line.uid)
+        col = common.pair_color(pi) if pi is not None else common.UNPAIRED
+        enabled = pi is None or photo.pairs[pi].enabled
+        hover = STATE["running"] and STATE["hover_uid"] == line.uid
+        if k == active_i:
+            draw_segments([(a, b)], (0, 0, 0), 7.0 * ui, alpha=0.6)
+            draw_segments([(a, b)], common.ACTIVE, 4.5 * ui)
+        elif hover or line.select:
+            draw_segments([(a, b)], (0, 0, 0), 5.0 * ui, alpha=0.5)
+        draw_segments([(a, b)], col, 2.5 * ui, alpha=1.0 if enabled else 0.45)
+        (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
+        if pi is not None:
+            mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+            dx, dy = b[0] - a[0], b[1] - a[1]
+            ln = max(1e-6, (dx * dx + dy * dy) ** 0.5)
+            nx, ny = -dy / ln, dx / ln
+            text(mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui))
+    if STATE["running"]:
+        draw_segments(squares(handles, 3.5 * ui), (1, 1, 1), 1.5 * ui, alpha=0.8)
+        draw_segments(squares(handles_sel, 4.5 * ui), (1, 1, 0.2), 2.0 * ui)
+        if STATE["hover_end"] in (1, 2):
+            for line in photo.lines_2d:
+                if line.uid == STATE["hover_uid"]:
+                    p = line.p1 if STATE["hover_end"] == 1 else line.p2
+                    draw_segments(squares([to_reg(region, size, *p)], 7.0 * ui), (1, 1, 0.2), 2.0 * ui)
+        text(10 * ui, 10 * ui, "LinePose line tool" + (f" — {STATE['last_snap']}" if STATE["last_snap"] else ""),
+             (1, 1, 1), int(12 * ui))
+    if photo.solved:
+        text(10 * ui, 30 * ui,
+             f"RMS {photo.rms_px:.2f} px · {photo.n_inliers}/{sum(p.enabled for p in photo.pairs)} inliers",
+             (1, 1, 1), int(13 * ui))
+    gpu.state.blend_set('NONE')

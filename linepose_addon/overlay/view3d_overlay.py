@@ -1,0 +1,58 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""3D Viewport overlay: the active photo's 3D lines (POST_VIEW), paired ones in their pair's colour, with the
+pair number at the line's middle (POST_PIXEL, blf) — the same number and colour as the 2D partner on the photo."""
+
+import gpu
+from bpy_extras.view3d_utils import location_3d_to_region_2d
+
+from ..properties import active_photo
+from . import common
+from .image_overlay import draw_segments, text
+
+
+def draw_view3d_lines():
+    import bpy
+
+    context = bpy.context
+    photo = active_photo(context)
+    if photo is None or not photo.lines_3d:
+        return
+    _by2, by3 = common.pair_maps(photo)
+    ui = context.preferences.view.ui_scale
+    gpu.state.blend_set('ALPHA')
+    gpu.state.depth_test_set('NONE')
+    active_i = photo.active_line_3d_index
+    for k, ln in enumerate(photo.lines_3d):
+        seg = [(tuple(ln.p1), tuple(ln.p2))]
+        pi = by3.get(ln.uid)
+        col = common.pair_color(pi) if pi is not None else common.UNPAIRED
+        if k == active_i:
+            draw_segments(seg, (0, 0, 0), 8.0 * ui, alpha=0.6)
+            draw_segments(seg, common.ACTIVE, 5.0 * ui)
+        else:
+            draw_segments(seg, (0, 0, 0), 5.0 * ui, alpha=0.5)
+        draw_segments(seg, col, 3.0 * ui)
+    gpu.state.blend_set('NONE')
+
+
+def draw_view3d_labels():
+    import bpy
+
+    context = bpy.context
+    photo = active_photo(context)
+    if photo is None or not photo.lines_3d:
+        return
+    region, rv3d = context.region, context.region_data
+    if rv3d is None:
+        return
+    _by2, by3 = common.pair_maps(photo)
+    ui = context.preferences.view.ui_scale
+    for ln in photo.lines_3d:
+        pi = by3.get(ln.uid)
+        if pi is None:
+            continue
+        mid = [(a + b) * 0.5 for a, b in zip(ln.p1, ln.p2)]
+        p = location_3d_to_region_2d(region, rv3d, mid)
+        if p is None:
+            continue
+        text(p[0] + 6 * ui, p[1] + 6 * ui, str(pi + 1), common.pair_color(pi), int(15 * ui))
