@@ -15,6 +15,8 @@ import importlib
 
 MODULES = (
     "properties",
+    "overlay",
+    "operators.draw",
 )
 
 _registered = []  # (module, classes) in registration order
