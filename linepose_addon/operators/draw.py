@@ -117,7 +117,7 @@ def enabled_pair_count(photo):
 def live_solve(scene, photo):
     """Solve the photo again (live mode). Returns an error text or "" (errors never raise: the user is dragging)."""
     from .. import headless
-    from ..solver import SolverError
+    from ...solver import SolverError
 
     if enabled_pair_count(photo) < LIVE_MIN_PAIRS:
         return f"live solve needs {LIVE_MIN_PAIRS} enabled pairs"

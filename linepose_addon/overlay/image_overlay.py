@@ -12,8 +12,8 @@ import numpy as np
 from gpu_extras.batch import batch_for_shader
 
 from ..properties import active_photo
-from ..solver import Intrinsics
-from ..solver.geometry import project_points
+from ...solver import Intrinsics
+from ...solver.geometry import project_points
 from . import common, timing
 
 _shader = {}
