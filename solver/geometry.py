@@ -1,0 +1,144 @@
+"""Rotations, projection and homogeneous lines (pure NumPy).
+
+Conventions: world→camera ``x_c = R X + t`` (x right, y down, z forward); pixels from the image's top-left
+corner, y down, pixel centres at +0.5. ω-φ-κ are those of the seed paper (Chon, Ding & Sastry 2007):
+``R_cw = Rκ(κ) · Rφ(φ) · Rω(ω)`` maps camera to world, so the world→camera rotation is ``R_cw.T``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .types import Intrinsics
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """(3,) -> (3, 3) cross-product matrix [v]×."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def so3_exp(w: np.ndarray) -> np.ndarray:
+    """Rodrigues: (3,) rotation vector -> (3, 3) rotation."""
+    th = float(np.sqrt(w @ w))
+    W = skew(w)
+    if th < 1e-8:
+        return np.eye(3) + W + 0.5 * (W @ W)
+    return np.eye(3) + (np.sin(th) / th) * W + ((1.0 - np.cos(th)) / (th * th)) * (W @ W)
+
+
+def so3_log(R: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation -> (3,) rotation vector (angle in [0, π])."""
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    th = float(np.arccos(c))
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-8:
+        return 0.5 * v
+    if np.pi - th < 1e-4:
+        # near π: axis from the symmetric part
+        B = (R + np.eye(3)) / 2.0
+        axis = B[np.argmax(np.diag(B))]
+        axis = axis / np.linalg.norm(axis)
+        if axis @ v < 0:
+            axis = -axis
+        return th * axis
+    return th / (2.0 * np.sin(th)) * v
+
+
+def rotation_angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """Angle of Ra·Rbᵀ in degrees."""
+    # 2·asin(‖Ra − Rb‖_F / √8): accurate for small angles too (arccos of the trace is not)
+    d = float(np.linalg.norm(Ra - Rb)) / np.sqrt(8.0)
+    return float(np.degrees(2.0 * np.arcsin(min(d, 1.0))))
+
+
+def nearest_rotation(M: np.ndarray) -> np.ndarray:
+    """Closest rotation (Frobenius) to a (3, 3) matrix."""
+    U, _, Vt = np.linalg.svd(M)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    return U @ D @ Vt
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _ry(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_from_opk(omega: float, phi: float, kappa: float) -> np.ndarray:
+    """The seed paper's camera→world rotation R_cw = Rκ·Rφ·Rω, (3, 3). Angles in radians."""
+    return _rz(kappa) @ _ry(phi) @ _rx(omega)
+
+
+def opk_from_rotation(R_cw: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`rotation_from_opk`: (3, 3) camera→world -> (3,) (ω, φ, κ) radians, φ in [−π/2, π/2]."""
+    # R = Rz(k) Ry(p) Rx(o): R[2,0] = -sin p, R[2,1] = cos p sin o, R[2,2] = cos p cos o,
+    # R[0,0] = cos k cos p, R[1,0] = sin k cos p
+    sp = -R_cw[2, 0]
+    phi = float(np.arcsin(np.clip(sp, -1.0, 1.0)))
+    if abs(sp) < 1.0 - 1e-12:
+        omega = float(np.arctan2(R_cw[2, 1], R_cw[2, 2]))
+        kappa = float(np.arctan2(R_cw[1, 0], R_cw[0, 0]))
+    else:  # gimbal lock: put everything in kappa
+        omega = 0.0
+        kappa = float(np.arctan2(-R_cw[0, 1], R_cw[1, 1]))
+    return np.array([omega, phi, kappa])
+
+
+def camera_center(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """C = −Rᵀ t, (3,)."""
+    return -R.T @ t
+
+
+def project_points(R: np.ndarray, t: np.ndarray, K: Intrinsics, X: np.ndarray) -> np.ndarray:
+    """Project world points (M, 3) to pixels (M, 2). Points behind the camera still get a (meaningless) value."""
+    X = np.asarray(X, dtype=float).reshape(-1, 3)
+    Xc = X @ R.T + t
+    z = Xc[:, 2]
+    return np.stack([K.fx * Xc[:, 0] / z + K.cx, K.fy * Xc[:, 1] / z + K.cy], axis=1)
+
+
+def depths(R: np.ndarray, t: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Camera-frame depth z_c of world points (M, 3) -> (M,)."""
+    return np.asarray(X, dtype=float).reshape(-1, 3) @ R[2] + t[2]
+
+
+def image_lines(lines_2d: np.ndarray) -> np.ndarray:
+    """Homogeneous pixel lines (N, 3) through the endpoint pairs (N, 2, 2), scaled so that a² + b² = 1.
+
+    ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line.
+    """
+    p1 = np.concatenate([lines_2d[:, 0], np.ones((len(lines_2d), 1))], axis=1)
+    p2 = np.concatenate([lines_2d[:, 1], np.ones((len(lines_2d), 1))], axis=1)
+    lines = np.cross(p1, p2)
+    return lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True)
+
+
+def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:
+    """Camera-frame normals (N, 3), unit, of the planes through the centre and each image line (N, 3).
+
+    A camera-frame point x_c lies on the plane iff ``n @ x_c = 0`` (n = Kᵀ l).
+    """
+    n = lines_px @ K.K
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def line_residuals(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.ndarray,
+                   lines_3d: np.ndarray) -> np.ndarray:
+    """Signed endpoint-to-line distances (N, 2), px, of the projected 3D endpoints (N, 2, 3) to lines (N, 3)."""
+    uv = project_points(R, t, K, lines_3d.reshape(-1, 3)).reshape(-1, 2, 2)
+    return uv[..., 0] * lines_px[:, None, 0] + uv[..., 1] * lines_px[:, None, 1] + lines_px[:, None, 2]
+
+
+def pair_rms(d: np.ndarray) -> np.ndarray:
+    """Per-pair RMS (N,) of endpoint distances (N, 2)."""
+    return np.sqrt(0.5 * (d[:, 0] ** 2 + d[:, 1] ** 2))

@@ -1,0 +1,147 @@
+"""Read and write ``linepose-pairs/1`` files (the CLI's input and the add-on's import/export format).
+
+::
+
+    {"format": "linepose-pairs/1",
+     "image": {"width": 1280, "height": 960, "path": "optional/photo.jpg"},
+     "intrinsics": {"fx": 967.74, "fy": 967.74, "cx": 640.0, "cy": 480.0},      # optional
+     "pairs":  [{"image": [[u1, v1], [u2, v2]], "world": [[x1, y1, z1], [x2, y2, z2]]}],
+     "points": [{"image": [u, v], "world": [x, y, z]}]}                          # optional
+
+Pixels as in :mod:`solver` (top-left origin, y down, pixel centres at +0.5); world in metres. Any problem raises
+:class:`~solver.types.PairsFileError` with a message that names the file and the offending entry.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .types import Intrinsics, InvalidInputError, PairsFileError
+
+FORMAT = "linepose-pairs/1"
+
+
+@dataclass(frozen=True)
+class PairsFile:
+    """Contents of a pairs file. lines_2d (N, 2, 2), lines_3d (N, 2, 3), points_2d (M, 2), points_3d (M, 3)."""
+
+    width: int
+    height: int
+    lines_2d: np.ndarray
+    lines_3d: np.ndarray
+    intrinsics: Intrinsics | None = None
+    image_path: str | None = None
+    points_2d: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    points_3d: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+def _num_array(value, shape, where: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise PairsFileError(f"{where}: expected numbers of shape {shape}") from None
+    if a.shape != shape:
+        raise PairsFileError(f"{where}: expected shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise PairsFileError(f"{where}: NaN or infinite value")
+    return a
+
+
+def pairs_from_dict(d, source: str = "pairs file") -> PairsFile:
+    """Validate a parsed JSON object and return a :class:`PairsFile`."""
+    if not isinstance(d, dict):
+        raise PairsFileError(f"{source}: the top level must be a JSON object")
+    if d.get("format") != FORMAT:
+        raise PairsFileError(f"{source}: 'format' must be {FORMAT!r}, got {d.get('format')!r}")
+    img = d.get("image")
+    if not isinstance(img, dict):
+        raise PairsFileError(f"{source}: missing 'image' object with width and height")
+    try:
+        w, h = img["width"], img["height"]
+        if isinstance(w, bool) or isinstance(h, bool) or int(w) != w or int(h) != h or w <= 0 or h <= 0:
+            raise ValueError
+        w, h = int(w), int(h)
+    except (KeyError, TypeError, ValueError):
+        raise PairsFileError(f"{source}: image width and height must be positive integers") from None
+    path = img.get("path")
+    if path is not None and not isinstance(path, str):
+        raise PairsFileError(f"{source}: image path must be a string")
+    K = None
+    if d.get("intrinsics") is not None:
+        k = d["intrinsics"]
+        if not isinstance(k, dict) or "fx" not in k:
+            raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
+        try:
+            vals = {key: (None if k.get(key) is None else float(k[key])) for key in ("fx", "fy", "cx", "cy")}
+            K = Intrinsics(width=w, height=h, **vals)
+        except (TypeError, ValueError, InvalidInputError) as exc:
+            raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
+    pairs = d.get("pairs")
+    if not isinstance(pairs, list):
+        raise PairsFileError(f"{source}: 'pairs' must be a list")
+    l2 = np.zeros((len(pairs), 2, 2))
+    l3 = np.zeros((len(pairs), 2, 3))
+    for i, p in enumerate(pairs):
+        if not isinstance(p, dict) or "image" not in p or "world" not in p:
+            raise PairsFileError(f"{source}: pair {i} must have 'image' and 'world'")
+        l2[i] = _num_array(p["image"], (2, 2), f"{source}: pair {i} 'image'")
+        l3[i] = _num_array(p["world"], (2, 3), f"{source}: pair {i} 'world'")
+    points = d.get("points", [])
+    if points is None:
+        points = []
+    if not isinstance(points, list):
+        raise PairsFileError(f"{source}: 'points' must be a list")
+    p2 = np.zeros((len(points), 2))
+    p3 = np.zeros((len(points), 3))
+    for i, p in enumerate(points):
+        if not isinstance(p, dict) or "image" not in p or "world" not in p:
+            raise PairsFileError(f"{source}: point {i} must have 'image' and 'world'")
+        p2[i] = _num_array(p["image"], (2,), f"{source}: point {i} 'image'")
+        p3[i] = _num_array(p["world"], (3,), f"{source}: point {i} 'world'")
+    return PairsFile(w, h, l2, l3, K, path, p2, p3)
+
+
+def load_pairs(path) -> PairsFile:
+    """Read and validate a pairs file; PairsFileError on any problem (missing, unreadable, malformed)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PairsFileError(f"cannot read pairs file {str(p)!r}: {exc.strerror if isinstance(exc, OSError) else exc}"
+                             ) from None
+    try:
+        d = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{c} is not allowed")))
+    except ValueError as exc:
+        raise PairsFileError(f"{p.name}: not valid JSON ({exc})") from None
+    return pairs_from_dict(d, p.name)
+
+
+def pairs_to_dict(pf: PairsFile) -> dict:
+    """The JSON object of a :class:`PairsFile`."""
+    img = {"width": int(pf.width), "height": int(pf.height)}
+    if pf.image_path:
+        img["path"] = pf.image_path
+    d = {"format": FORMAT, "image": img}
+    if pf.intrinsics is not None:
+        K = pf.intrinsics
+        d["intrinsics"] = {"fx": K.fx, "fy": K.fy, "cx": K.cx, "cy": K.cy}
+    d["pairs"] = [{"image": np.asarray(a, float).tolist(), "world": np.asarray(b, float).tolist()}
+                  for a, b in zip(pf.lines_2d, pf.lines_3d)]
+    if len(pf.points_2d):
+        d["points"] = [{"image": np.asarray(a, float).tolist(), "world": np.asarray(b, float).tolist()}
+                       for a, b in zip(pf.points_2d, pf.points_3d)]
+    for v in (x for pair in d["pairs"] for arr in pair.values() for row in arr for x in row):
+        if not math.isfinite(v):
+            raise PairsFileError("cannot write NaN or infinite coordinates")
+    return d
+
+
+def dump_pairs(path, pf: PairsFile) -> None:
+    """Write a pairs file (UTF-8 JSON, indented)."""
+    text = json.dumps(pairs_to_dict(pf), indent=1)
+    Path(path).write_text(text + "\n", encoding="utf-8")

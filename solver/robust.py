@@ -1,0 +1,161 @@
+"""RANSAC over vectorised minimal samples, MSAC scoring of all hypotheses at once, refinement on inliers.
+
+Only reached when the all-pairs solution does not fit every pair (the fast path in :mod:`solver.solve` costs no
+sampling). Samples are P3L triples for known intrinsics and 6-pair DLTs when the focal length is estimated
+(4-pair homographies on coplanar scenes). A pair is an inlier when the RMS distance of its projected endpoints to
+its image line is ≤ the threshold and both endpoints are in front of the camera.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .minimal import p3l
+from .refine import refine
+from .types import Intrinsics
+
+
+def score_hypotheses(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.ndarray, lines_3d: np.ndarray,
+                     thr: float, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """MSAC scores (H,) (lower is better) and inlier masks (H, N) of hypotheses R (H, 3, 3), t (H, 3).
+
+    ``f`` (H,) overrides fx per hypothesis (fy scaled by the same factor).
+    """
+    X = lines_3d.reshape(-1, 3)
+    Xc = np.einsum("hij,nj->hni", R, X) + t[:, None, :]            # (H, 2N, 3)
+    z = Xc[..., 2]
+    zs = np.where(np.abs(z) < 1e-12, 1e-12, z)
+    fx = K.fx if f is None else f[:, None]
+    fy = K.fy if f is None else f[:, None] * (K.fy / K.fx)
+    u = fx * Xc[..., 0] / zs + K.cx
+    v = fy * Xc[..., 1] / zs + K.cy
+    a = np.repeat(lines_px[:, 0], 2)
+    b = np.repeat(lines_px[:, 1], 2)
+    c = np.repeat(lines_px[:, 2], 2)
+    d = (u * a + v * b + c).reshape(len(R), -1, 2)
+    rms2 = 0.5 * (d[..., 0] ** 2 + d[..., 1] ** 2)
+    front = (z.reshape(len(R), -1, 2) > 0).all(axis=2)
+    rms2 = np.where(front, rms2, np.inf)
+    inl = rms2 <= thr * thr
+    cap = thr * thr if np.isfinite(thr) else 1e12
+    score = np.minimum(rms2, cap).sum(axis=1)
+    return score, inl
+
+
+def _point_inliers(R, t, K, p2, p3, thr):
+    if not len(p3):
+        return np.zeros(0, dtype=bool)
+    Xc = p3 @ R.T + t
+    uv = np.stack([K.fx * Xc[:, 0] / Xc[:, 2] + K.cx, K.fy * Xc[:, 1] / Xc[:, 2] + K.cy], axis=1)
+    return (np.linalg.norm(uv - p2, axis=1) <= thr) & (Xc[:, 2] > 0)
+
+
+def _samples(rng, n, k, B):
+    return np.argsort(rng.random((B, n)), axis=1)[:, :k]
+
+
+def _hyp_p3l(D, K, rng, B):
+    S = _samples(rng, D.n, 3, B)
+    R, t, _ = p3l(D.normals[S], D.dirs[S], D.l3[S, 0], rng)
+    return R, t, None
+
+
+def _hyp_dlt6(D, K, rng, B):
+    """Batched 6-pair DLT with unknown focal factor: (R, t, f) per sample."""
+    S = _samples(rng, D.n, 6, B)
+    X = D.l3[S].reshape(B, 12, 3)
+    mu = X.mean(axis=1, keepdims=True)
+    s = np.sqrt(np.mean(np.sum((X - mu) ** 2, axis=2), axis=1))[:, None, None]
+    Xh = np.concatenate([(X - mu) / s, np.ones((B, 12, 1))], axis=2)
+    N = np.repeat(D.normals[S], 2, axis=1)                         # (B, 12, 3)
+    A = (N[:, :, :, None] * Xh[:, :, None, :]).reshape(B, 12, 12)
+    _, _, Vt = np.linalg.svd(A)
+    P = Vt[:, -1].reshape(B, 3, 4)
+    M = P[:, :, :3] / s
+    tau = P[:, :, 3] - np.einsum("bij,bj->bi", M, mu[:, 0])
+    nr = np.linalg.norm(M, axis=2)
+    g = 0.5 * (nr[:, 0] + nr[:, 1]) / np.maximum(nr[:, 2], 1e-300)
+    scale = np.stack([1 / g, 1 / g, np.ones(B)], axis=1)
+    M = M * scale[:, :, None]
+    tau = tau * scale
+    sgn = np.sign(np.linalg.det(M))
+    M, tau = M * sgn[:, None, None], tau * sgn[:, None]
+    U, sv, Vt2 = np.linalg.svd(M)
+    dfix = np.sign(np.linalg.det(U @ Vt2))
+    U[:, :, 2] *= dfix[:, None]
+    R = U @ Vt2
+    t = tau / sv.mean(axis=1)[:, None]
+    ok = np.isfinite(g) & (g > 0) & np.all(np.isfinite(R), axis=(1, 2))
+    return R[ok], t[ok], K.fx * g[ok]
+
+
+def _hyp_planar4(D, K, rng, B):
+    from .constraints import stack_constraints
+    from .init_planar import planar_poses
+    S = _samples(rng, D.n, 4, B)
+    Rs, ts, fs = [], [], []
+    for smp in S:
+        n_rows, X_rows = stack_constraints(D.normals[smp], D.l3[smp])
+        for R, t, g in planar_poses(n_rows, X_rows, True):
+            Rs.append(R)
+            ts.append(t)
+            fs.append(K.fx * g)
+    if not Rs:
+        return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0)
+    return np.array(Rs), np.array(ts), np.array(fs)
+
+
+def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=None):
+    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations) or None."""
+    if estimate_focal:
+        k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
+    else:
+        k, gen = 3, _hyp_p3l
+    if D.n < k + 1:
+        return None
+    best_score, best = np.inf, None
+    if prior is not None:
+        _, R0, t0, K0, _ = prior
+        sc, inl = score_hypotheses(R0[None], t0[None], K0, D.lines_px, D.l3, thr)
+        best_score, best = sc[0], (R0, t0, K0, inl[0])
+    drawn = 0
+    needed = opts.ransac_max_samples
+    log_fail = np.log(1.0 - opts.ransac_confidence)
+    while drawn < min(needed, opts.ransac_max_samples):
+        B = opts.ransac_batch
+        R, t, f = gen(D, K, rng, B)
+        drawn += B
+        if len(R) == 0:
+            continue
+        sc, inl = score_hypotheses(R, t, K, D.lines_px, D.l3, thr, f)
+        i = int(np.argmin(sc))
+        if sc[i] < best_score:
+            Ki = K if f is None else K.with_focal(float(f[i]))
+            best_score, best = sc[i], (R[i], t[i], Ki, inl[i])
+        w = best[3].mean() if best is not None else 0.0
+        if w >= 1.0:
+            break
+        if w > 0:
+            p = w ** k
+            needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
+    if best is None:
+        return None
+    R, t, Kb, inl = best
+    min_pairs = 6 if estimate_focal else 4
+    total_it = 0
+    pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
+    for _ in range(4):
+        if inl.sum() + pin.sum() < min_pairs:
+            return None
+        prob = D.problem(inl, pin)
+        res = refine(prob, R, t, Kb, estimate_focal=estimate_focal, max_iterations=opts.max_lm_iterations)
+        total_it += res.iterations
+        R, t, Kb = res.R, res.t, res.K
+        _, new_inl = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
+        new_pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
+        if np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin):
+            break
+        inl, pin = new_inl[0], new_pin
+    if inl.sum() + pin.sum() < min_pairs:
+        return None
+    return res.cost, R, t, Kb, inl, pin, total_it

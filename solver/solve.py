@@ -1,0 +1,241 @@
+"""``solve_pose``: the default method (global start → LM) and the dispatcher to ``method="seed"``.
+
+Pipeline of the default method:
+
+1. Linear starts without sampling: the DLT of [R | t] (general scenes, ≥ 6 pairs), the plane→image homography
+   (coplanar scenes, ≥ 4 pairs), P3L over triples (3–5 lines, or when the linear start fails), and ``initial``.
+2. Each start is refined by Levenberg–Marquardt on all pairs; the lowest cost with every segment in front wins.
+3. Fast path: if every pair then fits within the threshold, that is the answer (no sampling at all).
+4. Otherwise, with ``robust=True``, RANSAC over vectorised minimal samples (P3L; a 6-pair DLT when the focal
+   length is estimated) scores every hypothesis at once, and the best is refined on its inliers.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+
+from . import robust as _robust
+from .constraints import point_normals, stack_constraints
+from .geometry import camera_center, depths, image_lines, opk_from_rotation, pair_rms, plane_normals
+from .init_dlt import dlt_pose
+from .init_planar import planar_poses
+from .minimal import p3l
+from .refine import Problem, pose_std, refine
+from .types import CheiralityError, DegenerateConfigurationError, InvalidInputError, Intrinsics, PoseResult, \
+    SolveOptions
+from .validate import check_counts, check_degenerate, check_inputs
+
+METHODS = ("auto", "seed")
+
+
+class _Data:
+    """Everything derived once from the inputs."""
+
+    def __init__(self, l2, l3, p2, p3, K: Intrinsics):
+        self.l2, self.l3, self.p2, self.p3, self.K = l2, l3, p2, p3, K
+        self.n, self.m = len(l2), len(p2)
+        self.lines_px = image_lines(l2)
+        self.normals = plane_normals(self.lines_px, K)
+        d = l3[:, 1] - l3[:, 0]
+        self.dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
+        self.K_inv = np.linalg.inv(K.K)
+        self.pnormals = point_normals(p2, self.K_inv)
+        X = np.concatenate([l3.reshape(-1, 3), p3])
+        sv = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
+        self.planarity = float(sv[2] / sv[0]) if sv[0] > 0 else 0.0
+
+    def problem(self, line_mask=None, point_mask=None) -> Problem:
+        lm = slice(None) if line_mask is None else line_mask
+        pm = slice(None) if point_mask is None else point_mask
+        return Problem(self.lines_px[lm], self.l3[lm], self.p2[pm], self.p3[pm])
+
+    def constraints(self, line_mask=None, point_mask=None, normals=None, pnormals=None):
+        lm = slice(None) if line_mask is None else line_mask
+        pm = slice(None) if point_mask is None else point_mask
+        nr = self.normals if normals is None else normals
+        pn = self.pnormals if pnormals is None else pnormals
+        return stack_constraints(nr[lm], self.l3[lm], pn[pm], self.p3[pm])
+
+
+def _in_front(R, t, X) -> bool:
+    return bool(np.all(depths(R, t, X) > 0))
+
+
+def _linear_starts(D: _Data, K: Intrinsics, estimate_focal: bool, line_mask=None, point_mask=None):
+    """Linear starts (R, t, K) from all (masked) pairs: DLT and/or homography, by planarity."""
+    starts = []
+    if estimate_focal:
+        nr = plane_normals(D.lines_px, K)
+        pn = point_normals(D.p2, np.linalg.inv(K.K))
+        n_rows, X_rows = D.constraints(line_mask, point_mask, nr, pn)
+    else:
+        n_rows, X_rows = D.constraints(line_mask, point_mask)
+    planar = D.planarity < 1e-6
+    near_planar = D.planarity < 0.15
+    if near_planar:
+        for R, t, g in planar_poses(n_rows, X_rows, estimate_focal):
+            starts.append((R, t, K.with_focal(K.fx * g) if estimate_focal else K, "planar"))
+    if not planar and len(n_rows) >= 12:
+        res = dlt_pose(n_rows, X_rows, estimate_focal)
+        if res is not None:
+            R, t, g = res
+            starts.append((R, t, K.with_focal(K.fx * g) if estimate_focal else K, "dlt"))
+    return starts
+
+
+def _p3l_starts(D: _Data, K: Intrinsics, rng, max_triples: int = 40):
+    """P3L over line triples (all for small N), the best few by truncated cost."""
+    if D.n < 3:
+        return []
+    trip = list(combinations(range(D.n), 3))
+    if len(trip) > max_triples:
+        idx = rng.choice(len(trip), size=max_triples, replace=False)
+        trip = [trip[i] for i in idx]
+    T = np.array(trip)
+    R, t, bi = p3l(D.normals[T], D.dirs[T], D.l3[T, 0], rng)
+    if len(R) == 0:
+        return []
+    score, _ = _robust.score_hypotheses(R, t, K, D.lines_px, D.l3, np.inf)
+    order = np.argsort(score)[:4]
+    return [(R[i], t[i], K, "p3l") for i in order]
+
+
+def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_mask=None, point_mask=None):
+    """LM from each start on the (masked) pairs; best (cost, R, t, K, label, iterations) with all points in front."""
+    prob = D.problem(line_mask, point_mask)
+    best = None
+    total_it = 0
+    for R, t, K, label in starts:
+        if not np.all(np.isfinite(R)) or not np.all(np.isfinite(t)):
+            continue
+        if np.mean(depths(R, t, prob.X) > 0) < 0.5:
+            continue
+        res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=opts.max_lm_iterations)
+        total_it += res.iterations
+        if not _in_front(res.R, res.t, prob.X):
+            continue
+        if prob.n_points and not _in_front(res.R, res.t, prob.Xp):
+            continue
+        if best is None or res.cost < best[0]:
+            best = (res.cost, res.R, res.t, res.K, label)
+    return best, total_it
+
+
+def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool = True,
+               estimate_focal: bool = False, method: str = "auto", threshold_px: float | None = None,
+               points_2d=None, points_3d=None, options: SolveOptions | None = None) -> PoseResult:
+    """Camera pose (and optionally focal length) from 2D↔3D line pairs (and optional point pairs).
+
+    Parameters
+    ----------
+    lines_2d : (N, 2, 2) image segment endpoints, pixels (top-left origin, y down, pixel centres at +0.5).
+    lines_3d : (N, 2, 3) world segment endpoints, metres. Endpoints need not correspond to the 2D ones.
+    K : intrinsics; its focal length is the start when ``estimate_focal``.
+    initial : optional (R (3, 3), t (3,)) world→camera start; required by ``method="seed"``.
+    robust : search for wrong pairs (RANSAC) when not every pair fits.
+    estimate_focal : refine fx = fy (aspect kept) too; needs ≥ 6 pairs.
+    method : ``"auto"`` (default) or ``"seed"`` (the seed paper's Gauss–Newton, for reproduction).
+    threshold_px : inlier threshold on a pair's RMS endpoint-to-line distance (default 4 px).
+    points_2d, points_3d : optional (M, 2) / (M, 3) point pairs.
+
+    Raises
+    ------
+    InvalidInputError, TooFewPairsError, DegenerateConfigurationError, CheiralityError (all SolverError).
+    """
+    opts = options or SolveOptions()
+    if method not in METHODS:
+        raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
+    thr = opts.threshold_px if threshold_px is None else float(threshold_px)
+    if not np.isfinite(thr) or thr <= 0:
+        raise InvalidInputError(f"threshold_px must be positive, got {threshold_px}")
+    l2, l3, p2, p3 = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
+    if initial is not None:
+        try:
+            R0 = np.asarray(initial[0], dtype=float).reshape(3, 3)
+            t0 = np.asarray(initial[1], dtype=float).reshape(3)
+        except (TypeError, ValueError, IndexError):
+            raise InvalidInputError("initial must be a pair (R (3, 3), t (3,))") from None
+        if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(t0))):
+            raise InvalidInputError("initial pose has NaN or infinite values")
+        if abs(np.linalg.det(R0) - 1.0) > 1e-3 or np.max(np.abs(R0 @ R0.T - np.eye(3))) > 1e-3:
+            raise InvalidInputError("initial rotation is not a rotation matrix")
+        initial = (R0, t0)
+    if method == "seed":
+        from .seed import solve_seed
+        return solve_seed(l2, l3, K, initial, opts)
+    check_counts(len(l2), len(p2), estimate_focal)
+    D = _Data(l2, l3, p2, p3, K)
+    check_degenerate(l3, p3, D.lines_px)
+    rng = np.random.default_rng(opts.seed)
+
+    starts = _linear_starts(D, K, estimate_focal)
+    if initial is not None:
+        starts.append((initial[0], initial[1], K, "initial"))
+    if not starts or D.n < 6:
+        starts += _p3l_starts(D, K, rng)
+    best, iters = _refine_starts(D, starts, estimate_focal, opts)
+    label = "" if best is None else best[4]
+    fits = best is not None and _fits_all(D, best, thr)
+    if not fits and not estimate_focal and D.n >= 3 and label != "p3l" and not (robust and D.n >= 6):
+        # the linear start landed in a poor minimum: try the minimal solver too (no-robust path)
+        more, it2 = _refine_starts(D, _p3l_starts(D, K, rng), estimate_focal, opts)
+        iters += it2
+        if more is not None and (best is None or more[0] < best[0]):
+            best, label = more, "p3l"
+        fits = _fits_all(D, best, thr) if best is not None else False
+
+    line_in = np.ones(D.n, dtype=bool)
+    point_in = np.ones(D.m, dtype=bool)
+    if robust and not fits:
+        found = _robust.ransac(D, K, thr, estimate_focal, opts, rng, prior=best)
+        if found is not None:
+            cost, R, t, Kr, line_in, point_in, it_r = found
+            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l")), None
+            iters += it_r
+    if best is None:
+        raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
+                              "(check the pairs and the focal length)")
+    _, R, t, Kf, lab = best
+    return _result(D, R, t, Kf, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal, thr)
+
+
+def _fits_all(D: _Data, best, thr) -> bool:
+    _, R, t, K, _ = best
+    d = _pair_distances(D, R, t, K)
+    ok = bool(np.all(pair_rms(d) <= thr))
+    if D.m:
+        ok = ok and bool(np.all(_point_errors(D, R, t, K) <= thr))
+    return ok
+
+
+def _pair_distances(D: _Data, R, t, K) -> np.ndarray:
+    from .geometry import line_residuals
+    return line_residuals(R, t, K, D.lines_px, D.l3)
+
+
+def _point_errors(D: _Data, R, t, K) -> np.ndarray:
+    from .geometry import project_points
+    if not D.m:
+        return np.zeros(0)
+    return np.linalg.norm(project_points(R, t, K, D.p3) - D.p2, axis=1)
+
+
+def _result(D: _Data, R, t, K, line_in, point_in, iters, label, estimate_focal, thr) -> PoseResult:
+    d = _pair_distances(D, R, t, K)
+    res = pair_rms(d)
+    pe = _point_errors(D, R, t, K)
+    sq = np.concatenate([(d[line_in] ** 2).ravel(), pe[point_in] ** 2])
+    rms = float(np.sqrt(np.mean(sq))) if len(sq) else 0.0
+    prob = D.problem(line_in, point_in)
+    std = pose_std(prob, R, t, K, estimate_focal)
+    J_ok = np.all(np.isfinite(std["position_m"]))
+    if not J_ok and prob.m > (7 if estimate_focal else 6):
+        raise DegenerateConfigurationError(
+            "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
+            "(e.g. all lines in a plane through the camera, or too few independent directions)")
+    return PoseResult(rotation=R, translation=t, camera_center=camera_center(R, t), intrinsics=K,
+                      residuals_px=res, inliers=line_in.copy(), rms_px=rms, iterations=int(iters), std=std,
+                      opk=opk_from_rotation(R.T), method=label, point_residuals_px=pe,
+                      point_inliers=point_in.copy())

@@ -1,0 +1,180 @@
+"""Synthetic line-pair problems with known truth, shared by the tests and the benchmark.
+
+Protocol (after the seed paper's simulation): a 1280×960 px camera with f = 967.74 px, a random camera pose,
+3D segments 8–25 m in front of it whose endpoints project inside the image, Gaussian noise on the 2D endpoints.
+The drawn 2D segment is a random sub-segment of the projected edge (a photo often shows only part of an edge),
+so the 2D and 3D endpoints do not correspond.
+
+Scene kinds: ``"general"`` (random segments), ``"coplanar"`` (random segments on one plane),
+``"coplanar-grid"`` (two families of parallel lines on a plane, a facade), ``"parallel3"`` (three orthogonal
+families of parallel lines, not coplanar, a building), ``"parallel2"`` (two families, not coplanar).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import project_points
+from .types import Intrinsics
+
+PAPER_INTRINSICS = Intrinsics(width=1280, height=960, fx=967.74)
+KINDS = ("general", "coplanar", "coplanar-grid", "parallel3", "parallel2")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One synthetic problem.
+
+    lines_2d (N, 2, 2) noisy pixel endpoints; lines_3d (N, 2, 3) world endpoints; R (3, 3), t (3,) the true
+    world→camera pose; K intrinsics; inliers (N,) False for the wrong pairs; points_2d (M, 2), points_3d (M, 3).
+    """
+
+    lines_2d: np.ndarray
+    lines_3d: np.ndarray
+    K: Intrinsics
+    R: np.ndarray
+    t: np.ndarray
+    inliers: np.ndarray
+    kind: str
+    sigma: float
+    points_2d: np.ndarray
+    points_3d: np.ndarray
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """Uniformly distributed rotation (3, 3)."""
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _backproject(K: Intrinsics, uv: np.ndarray, depth: float) -> np.ndarray:
+    return np.array([(uv[0] - K.cx) / K.fx, (uv[1] - K.cy) / K.fy, 1.0]) * depth
+
+
+def _visible(K: Intrinsics, Xc: np.ndarray, margin: float = 2.0) -> bool:
+    if not (8.0 <= Xc[2] <= 25.0):
+        return False
+    u = K.fx * Xc[0] / Xc[2] + K.cx
+    v = K.fy * Xc[1] / Xc[2] + K.cy
+    return margin <= u <= K.width - margin and margin <= v <= K.height - margin
+
+
+def _proj_c(K: Intrinsics, Xc: np.ndarray) -> np.ndarray:
+    return np.array([K.fx * Xc[0] / Xc[2] + K.cx, K.fy * Xc[1] / Xc[2] + K.cy])
+
+
+def _random_pixel(rng: np.random.Generator, K: Intrinsics) -> np.ndarray:
+    return rng.uniform([10.0, 10.0], [K.width - 10.0, K.height - 10.0])
+
+
+def _segment_general(rng, K, min_px):
+    while True:
+        A = _backproject(K, _random_pixel(rng, K), rng.uniform(8, 25))
+        B = _backproject(K, _random_pixel(rng, K), rng.uniform(8, 25))
+        if np.linalg.norm(_proj_c(K, A) - _proj_c(K, B)) >= min_px:
+            return A, B
+
+
+def _segment_along(rng, K, min_px, direction, plane=None):
+    """A segment with the given camera-frame direction, starting on the plane (n, d) if given."""
+    for _ in range(1000):
+        uv = _random_pixel(rng, K)
+        ray = _backproject(K, uv, 1.0)
+        if plane is None:
+            A = ray * rng.uniform(8, 25)
+        else:
+            n, d = plane
+            denom = n @ ray
+            if abs(denom) < 1e-9:
+                continue
+            A = ray * (d / denom)
+            if not _visible(K, A):
+                continue
+        s = rng.uniform(-30.0, 30.0)
+        B = A + s * direction
+        if _visible(K, B) and np.linalg.norm(_proj_c(K, A) - _proj_c(K, B)) >= min_px:
+            return A, B
+    raise RuntimeError("could not place a segment")
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def random_problem(rng: np.random.Generator, n: int, sigma: float = 1.0, kind: str = "general",
+                   outlier_ratio: float = 0.0, K: Intrinsics = PAPER_INTRINSICS, n_points: int = 0,
+                   partial: bool = True, min_px: float = 60.0) -> Problem:
+    """A random problem of ``n`` line pairs (``round(outlier_ratio * n)`` of them wrong) and ``n_points`` points."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}")
+    R = random_rotation(rng)
+    C = rng.uniform(-10.0, 10.0, size=3)
+    t = -R @ C
+    # scene structure in the camera frame
+    plane = None
+    if kind.startswith("coplanar"):
+        # a plane crossing the optical axis at 12–20 m, tilted up to 60° away from facing the camera
+        tilt = np.radians(rng.uniform(0.0, 60.0))
+        az = rng.uniform(0.0, 2 * np.pi)
+        nrm = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), -np.cos(tilt)])
+        P0 = np.array([0.0, 0.0, rng.uniform(12.0, 20.0)])
+        plane = (nrm, nrm @ P0)
+        e1 = _unit(np.cross(nrm, rng.normal(size=3)))
+        e2 = np.cross(nrm, e1)
+        families = [e1, e2] if kind == "coplanar-grid" else None
+    elif kind in ("parallel3", "parallel2"):
+        Rw = random_rotation(rng)
+        families = [Rw[:, i] for i in range(3 if kind == "parallel3" else 2)]
+    else:
+        families = None
+
+    segs_c = []
+    for i in range(n):
+        if kind == "general":
+            segs_c.append(_segment_general(rng, K, min_px))
+        elif kind == "coplanar":
+            ang = rng.uniform(0, np.pi)
+            segs_c.append(_segment_along(rng, K, min_px, np.cos(ang) * e1 + np.sin(ang) * e2, plane))
+        else:
+            segs_c.append(_segment_along(rng, K, min_px, families[i % len(families)], plane))
+    segs_c = np.array(segs_c)  # (n, 2, 3) camera frame
+
+    lines_3d = (segs_c.reshape(-1, 3) - t) @ R  # X = Rᵀ (x_c - t)
+    lines_3d = lines_3d.reshape(n, 2, 3)
+    lines_2d = np.empty((n, 2, 2))
+    for i, (A, B) in enumerate(segs_c):
+        s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
+        lines_2d[i, 0] = _proj_c(K, A + s0 * (B - A))
+        lines_2d[i, 1] = _proj_c(K, A + s1 * (B - A))
+    lines_2d += rng.normal(scale=sigma, size=lines_2d.shape)
+
+    inliers = np.ones(n, dtype=bool)
+    n_out = int(round(outlier_ratio * n))
+    if n_out:
+        idx = rng.choice(n, size=n_out, replace=False)
+        for i in idx:
+            # a wrong pair: the image line belongs to some other edge of the scene
+            while True:
+                A, B = _segment_general(rng, K, min_px)
+                uv = np.array([_proj_c(K, A), _proj_c(K, B)]) + rng.normal(scale=sigma, size=(2, 2))
+                proj = project_points(R, t, K, lines_3d[i])
+                l = np.cross(np.append(uv[0], 1.0), np.append(uv[1], 1.0))
+                l /= np.linalg.norm(l[:2])
+                if np.min(np.abs(proj @ l[:2] + l[2])) > 20.0:
+                    lines_2d[i] = uv
+                    break
+            inliers[i] = False
+
+    pts_c = np.array([_backproject(K, _random_pixel(rng, K), rng.uniform(8, 25)) for _ in range(n_points)])
+    points_3d = ((pts_c - t) @ R) if n_points else np.zeros((0, 3))
+    points_2d = (project_points(R, t, K, points_3d) + rng.normal(scale=sigma, size=(n_points, 2))
+                 if n_points else np.zeros((0, 2)))
+    return Problem(lines_2d, lines_3d, K, R, t, inliers, kind, sigma, points_2d, points_3d)

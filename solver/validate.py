@@ -1,0 +1,96 @@
+"""Input checks of ``solve_pose``: shapes, finiteness, zero-length segments, counts, degeneracy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .types import DegenerateConfigurationError, InvalidInputError, Intrinsics, TooFewPairsError
+
+
+def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
+    """``x`` as a float array of shape (N, *shape_tail), or InvalidInputError naming what is wrong."""
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be numeric, shape (N, {', '.join(map(str, shape_tail))})") from None
+    if a.size == 0:
+        a = a.reshape((0, *shape_tail))
+    if a.ndim != 1 + len(shape_tail) or a.shape[1:] != shape_tail:
+        want = ", ".join(map(str, shape_tail))
+        raise InvalidInputError(f"{name} must have shape (N, {want}), got {a.shape}")
+    bad = ~np.isfinite(a.reshape(len(a), int(np.prod(shape_tail)))).all(axis=1)
+    if np.any(bad):
+        raise InvalidInputError(f"{name} has NaN or infinite values in {int(bad.sum())} entries "
+                                f"(first at index {int(np.argmax(bad))})")
+    return a
+
+
+def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
+    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3)."""
+    if not isinstance(K, Intrinsics):
+        raise InvalidInputError(f"K must be a solver.Intrinsics, got {type(K).__name__}")
+    l2 = as_array(lines_2d, (2, 2), "lines_2d")
+    l3 = as_array(lines_3d, (2, 3), "lines_3d")
+    if len(l2) != len(l3):
+        raise InvalidInputError(f"lines_2d has {len(l2)} lines but lines_3d has {len(l3)}")
+    if (points_2d is None) != (points_3d is None):
+        raise InvalidInputError("points_2d and points_3d must be given together")
+    p2 = as_array(points_2d if points_2d is not None else np.zeros((0, 2)), (2,), "points_2d")
+    p3 = as_array(points_3d if points_3d is not None else np.zeros((0, 3)), (3,), "points_3d")
+    if len(p2) != len(p3):
+        raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
+    len2 = np.linalg.norm(l2[:, 1] - l2[:, 0], axis=1)
+    len3 = np.linalg.norm(l3[:, 1] - l3[:, 0], axis=1)
+    scale = max(1.0, float(np.max(np.abs(l3)))) if len(l3) else 1.0
+    if np.any(len2 < 1e-6):
+        raise InvalidInputError(f"{int(np.sum(len2 < 1e-6))} image line(s) have zero length "
+                                f"(first: pair {int(np.argmax(len2 < 1e-6))})")
+    if np.any(len3 < 1e-9 * scale):
+        raise InvalidInputError(f"{int(np.sum(len3 < 1e-9 * scale))} world line(s) have zero length "
+                                f"(first: pair {int(np.argmax(len3 < 1e-9 * scale))})")
+    return l2, l3, p2, p3
+
+
+def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
+    n = n_lines + n_points
+    if estimate_focal and n < 6:
+        raise TooFewPairsError(f"too few pairs: estimating the focal length needs at least 6 pairs, got {n}")
+    if n < 4:
+        raise TooFewPairsError(f"too few pairs: a camera pose needs at least 4 pairs "
+                               f"(3 leave up to 8 equally good poses), got {n}")
+    if n_lines < 3 and n < 6:
+        raise TooFewPairsError(f"too few pairs: with fewer than 3 line pairs at least 6 pairs are needed, got "
+                               f"{n_lines} lines and {n_points} points")
+
+
+def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.ndarray) -> None:
+    """Reject configurations that cannot fix a pose whatever the camera."""
+    d = lines_3d[:, 1] - lines_3d[:, 0]
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    X = np.concatenate([lines_3d.reshape(-1, 3), points_3d])
+    scale = float(np.sqrt(np.mean(np.sum((X - X.mean(0)) ** 2, axis=1)))) or 1.0
+    if len(points_3d) == 0:
+        # all lines parallel
+        if np.linalg.svd(d, compute_uv=False)[1] < 1e-6:
+            raise DegenerateConfigurationError(f"degenerate configuration: all {len(d)} world lines are parallel")
+        # all lines through one point: least-squares point closest to every line
+        A = np.zeros((3, 3))
+        b = np.zeros(3)
+        for di, pi in zip(d, lines_3d[:, 0]):
+            Pm = np.eye(3) - np.outer(di, di)
+            A += Pm
+            b += Pm @ pi
+        p = np.linalg.lstsq(A, b, rcond=None)[0]
+        v = lines_3d[:, 0] - p
+        dist = np.linalg.norm(v - (v * d).sum(1, keepdims=True) * d, axis=1)
+        if np.max(dist) < 1e-6 * scale:
+            raise DegenerateConfigurationError(
+                f"degenerate configuration: all {len(d)} world lines pass through one point")
+        # all image lines identical (every 3D line in one plane through the camera centre)
+        if len(lines_px) >= 2:
+            l0 = lines_px[0]
+            same = np.all(np.abs(np.cross(lines_px, l0)) < 1e-6 * np.maximum(1.0, np.abs(lines_px[:, 2:3])))
+            if same:
+                raise DegenerateConfigurationError(
+                    "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
+                    "the camera centre)")
