@@ -1,0 +1,368 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bake the projected photo(s) into the object's own UV layout (headless-safe: no UI calls).
+
+One Cycles EMIT bake (CPU) of a temporary material that blends every photo's projection group (see
+projection.py: perspective-correct, occlusion-aware, weighted by visibility, view angle and resolution on the
+surface, feathered seams). Texels no photo sees get a sentinel value in the float bake and become the fill
+colour; the coverage mask (optional PNG) marks the texels inside UV islands that some photo covers. The result
+is written as an 8-bit sRGB PNG (colours are converted from scene-linear with the sRGB curve, so a pixel of an
+sRGB photo comes back with the value it had). The object's materials, the render / bake settings, the
+selection and the active UV map are restored afterwards, also on failure.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from .projection import (
+    PhotoView,
+    ProjectionError,
+    ProjectionOptions,
+    _raster,
+    blend_nodes,
+    build_views,
+)
+
+SENTINEL = 1000.0  # emitted where no photo sees the surface (photo colours are <= 1)
+
+
+class BakeError(ProjectionError):
+    """The bake cannot run as asked (no UV map, bad size, unwritable path, ...); the message says why."""
+
+
+@dataclass
+class BakeOptions:
+    size: int = 2048                         # image width = height, texels
+    margin: int = 16                         # texels of edge extension around UV islands
+    fill_color: tuple = (0.5, 0.5, 0.5, 1.0)  # sRGB colour of texels no photo sees
+    uv_map: str | None = None                # default: the active render UV map
+    smart_uv: bool = False                   # create a UV map with Smart UV Project when there is none
+    samples: int = 1                         # Cycles samples per texel
+    mask_path: str | None = None             # also save the coverage mask (white = covered) here
+    projection: ProjectionOptions = field(default_factory=ProjectionOptions)
+
+
+@dataclass
+class BakeResult:
+    image: bpy.types.Image      # the baked texture (byte sRGB image, saved at ``path``)
+    path: str
+    mask_path: str | None
+    coverage: float             # covered fraction of the texels inside UV islands
+    n_island_texels: int
+    covered: np.ndarray         # (size, size) bool, row 0 = bottom (Blender image order)
+    islands: np.ndarray         # (size, size) bool, texels inside UV islands
+    linear: np.ndarray          # (size, size, 3) float32, scene-linear baked colours (fill where uncovered)
+    uv_map: str
+    seconds: float
+
+
+def srgb_encode(c: np.ndarray) -> np.ndarray:
+    c = np.clip(c, 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+
+
+def srgb_decode(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, np.power((c + 0.055) / 1.055, 2.4))
+
+
+# --- UV maps ---------------------------------------------------------------------------------------------
+
+def ensure_uv_map(obj, name: str | None = None, *, smart_uv: bool = False) -> str:
+    """Name of the UV map to bake into; creates one with Smart UV Project if asked and there is none."""
+    uvs = obj.data.uv_layers
+    if name:
+        if uvs.get(name) is None:
+            have = ", ".join(u.name for u in uvs) or "none"
+            raise BakeError(f"Object '{obj.name}' has no UV map '{name}' (it has: {have})")
+        return name
+    if len(uvs):
+        for uv in uvs:
+            if uv.active_render:
+                return uv.name
+        return uvs.active.name
+    if not smart_uv:
+        raise BakeError(f"Object '{obj.name}' has no UV map: add one or use Smart UV Project")
+    smart_uv_project(obj)
+    return obj.data.uv_layers.active.name
+
+
+def smart_uv_project(obj, angle_limit_deg: float = 66.0, island_margin: float = 0.01) -> None:
+    """Add a UV map made by Blender's Smart UV Project (works in background mode)."""
+    view_layer = bpy.context.view_layer
+    prev_active = view_layer.objects.active
+    prev_sel = [o for o in view_layer.objects if o.select_get()]
+    prev_mode = obj.mode
+    try:
+        view_layer.objects.active = obj
+        for o in prev_sel:
+            o.select_set(False)
+        obj.select_set(True)
+        if not obj.data.uv_layers:
+            obj.data.uv_layers.new(name="UVMap")
+        bpy.ops.object.mode_set(mode='EDIT')
+        bpy.ops.mesh.select_all(action='SELECT')
+        bpy.ops.uv.smart_project(angle_limit=math.radians(angle_limit_deg), island_margin=island_margin)
+    finally:
+        if obj.mode != prev_mode:
+            bpy.ops.object.mode_set(mode=prev_mode)
+        obj.select_set(False)
+        for o in prev_sel:
+            o.select_set(True)
+        view_layer.objects.active = prev_active
+
+
+def uv_island_mask(obj, uv_map: str, size: int) -> np.ndarray:
+    """(size, size) bool: texel centres inside a UV triangle of ``uv_map`` (row 0 = bottom)."""
+    me = obj.data
+    me.calc_loop_triangles()
+    n = len(me.loop_triangles)
+    buf = np.full((size, size), np.inf)
+    if n == 0:
+        return buf < np.inf
+    loops = np.empty(n * 3, dtype=np.int64)
+    me.loop_triangles.foreach_get("loops", loops)
+    uv = np.empty(len(me.loops) * 2, dtype=np.float64)
+    me.uv_layers[uv_map].uv.foreach_get("vector", uv)
+    uv = uv.reshape(-1, 2)[loops].reshape(n, 3, 2) * size
+    _raster(buf, uv[..., 0], uv[..., 1], np.ones((n, 3)))
+    return buf < np.inf
+
+
+# --- the bake ----------------------------------------------------------------------------------------------
+
+def _check(obj, views, out_path, opt: BakeOptions):
+    if obj is None or obj.type != 'MESH':
+        raise BakeError("Select a mesh object to bake the photo texture into")
+    if not views:
+        raise BakeError("No photo to bake: solve a photo and create its camera first")
+    if not (16 <= int(opt.size) <= 16384):
+        raise BakeError(f"Bake size must be between 16 and 16384 texels, got {opt.size}")
+    if opt.margin < 0:
+        raise BakeError(f"Bake margin must be >= 0, got {opt.margin}")
+    for p, what in ((out_path, "texture"), (opt.mask_path, "mask")):
+        if p is None:
+            continue
+        if not p:
+            raise BakeError(f"No file path given for the {what} image")
+        d = os.path.dirname(os.path.abspath(p)) or "."
+        if not os.path.isdir(d):
+            raise BakeError(f"Folder for the {what} image does not exist: {d}")
+        if not os.access(d, os.W_OK):
+            raise BakeError(f"Folder for the {what} image is not writable: {d}")
+    if len(obj.data.polygons) == 0:
+        raise BakeError(f"Object '{obj.name}' has no faces to bake")
+
+
+def _bake_material(groups, target):
+    mat = bpy.data.materials.new("LinePose Bake (temporary)")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    color, cover = blend_nodes(nt, groups)
+    S = (SENTINEL,) * 3
+    sub = nt.nodes.new("ShaderNodeVectorMath")
+    sub.operation = 'SUBTRACT'
+    nt.links.new(color, sub.inputs[0])
+    sub.inputs[1].default_value = S
+    sc = nt.nodes.new("ShaderNodeVectorMath")
+    sc.operation = 'SCALE'
+    nt.links.new(sub.outputs[0], sc.inputs[0])
+    nt.links.new(cover, sc.inputs["Scale"])
+    add = nt.nodes.new("ShaderNodeVectorMath")
+    add.operation = 'ADD'
+    nt.links.new(sc.outputs[0], add.inputs[0])
+    add.inputs[1].default_value = S
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.inputs["Strength"].default_value = 1.0
+    nt.links.new(add.outputs[0], em.inputs["Color"])
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image = target
+    tex.location = (-300, 300)
+    for n in nt.nodes:
+        n.select = False
+    tex.select = True
+    nt.nodes.active = tex
+    return mat
+
+
+class _State:
+    """Everything the bake touches, to put back afterwards."""
+
+    def __init__(self, scene, obj):
+        self.scene, self.obj = scene, obj
+        r, c, b = scene.render, scene.cycles, scene.render.bake
+        self.render = {"engine": r.engine}
+        self.cycles = {k: getattr(c, k) for k in ("device", "samples", "use_denoising", "use_adaptive_sampling")}
+        self.bake = {k: getattr(b, k) for k in ("margin", "use_clear", "target", "use_selected_to_active",
+                                                 "margin_type")}
+        self.slots = [(s.link, s.material) for s in obj.material_slots]
+        self.n_data_mats = len(obj.data.materials)
+        vl = bpy.context.view_layer
+        self.active = vl.objects.active
+        self.selected = [o for o in vl.objects if o.select_get()]
+        self.hide = (obj.hide_get(), obj.hide_render, obj.hide_viewport)
+        self.active_uv = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
+
+    def restore(self):
+        scene, obj = self.scene, self.obj
+        scene.render.engine = self.render["engine"]
+        for k, v in self.cycles.items():
+            setattr(scene.cycles, k, v)
+        for k, v in self.bake.items():
+            setattr(scene.render.bake, k, v)
+        while len(obj.data.materials) > self.n_data_mats:
+            obj.data.materials.pop()
+        for slot, (link, mat) in zip(obj.material_slots, self.slots):
+            slot.link = link
+            slot.material = mat
+        vl = bpy.context.view_layer
+        for o in vl.objects:
+            o.select_set(o in self.selected)
+        vl.objects.active = self.active
+        obj.hide_set(self.hide[0])
+        obj.hide_render, obj.hide_viewport = self.hide[1], self.hide[2]
+        if self.active_uv is not None and obj.data.uv_layers.get(self.active_uv) is not None:
+            obj.data.uv_layers.active = obj.data.uv_layers[self.active_uv]
+
+
+def _save_png(name: str, rgb_srgb: np.ndarray, path: str) -> bpy.types.Image:
+    h, w = rgb_srgb.shape[:2]
+    img = bpy.data.images.get(name)
+    if img is not None and (tuple(img.size) != (w, h) or img.is_float or img.source != 'GENERATED'):
+        bpy.data.images.remove(img)
+        img = None
+    if img is None:
+        img = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=False)
+    img.colorspace_settings.name = 'sRGB'
+    px = np.ones((h, w, 4), dtype=np.float32)
+    px[..., :3] = np.round(np.clip(rgb_srgb, 0, 1) * 255.0) / 255.0
+    img.pixels.foreach_set(px.ravel())
+    img.filepath_raw = path
+    img.file_format = 'PNG'
+    img.save()
+    return img
+
+
+def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
+                progress=None) -> BakeResult:
+    """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
+
+    ``progress(fraction, message)`` is called along the way if given. BakeError / ProjectionError for bad
+    input, raised before anything is changed.
+    """
+    opt = options or BakeOptions()
+    t0 = time.perf_counter()
+    _check(obj, views, out_path, opt)
+    if progress is None:
+        def progress(_f, _m):
+            return None
+    uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
+    size = int(opt.size)
+
+    progress(0.05, "depth maps")
+    groups = build_views(scene, views, opt.projection)
+    progress(0.3, "baking")
+    target = bpy.data.images.new("LinePose Bake Target (temporary)", width=size, height=size, alpha=True,
+                                 float_buffer=True)
+    target.colorspace_settings.is_data = True
+    target.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
+    mat = _bake_material(groups, target)
+    state = _State(scene, obj)
+    try:
+        scene.render.engine = 'CYCLES'
+        scene.cycles.device = 'CPU'
+        scene.cycles.samples = max(1, int(opt.samples))
+        scene.cycles.use_denoising = False
+        scene.cycles.use_adaptive_sampling = False
+        bake = scene.render.bake
+        bake.margin = int(opt.margin)
+        bake.margin_type = 'EXTEND'
+        bake.use_clear = True
+        bake.target = 'IMAGE_TEXTURES'
+        bake.use_selected_to_active = False
+        if not obj.material_slots:
+            obj.data.materials.append(None)
+        for slot in obj.material_slots:
+            slot.material = mat
+        vl = bpy.context.view_layer
+        obj.hide_set(False)
+        obj.hide_render = False
+        obj.hide_viewport = False
+        for o in vl.objects:
+            o.select_set(o == obj)
+        vl.objects.active = obj
+        obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
+        bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
+                            target='IMAGE_TEXTURES', uv_layer=uv_map)
+        progress(0.85, "writing images")
+        px = np.empty(size * size * 4, dtype=np.float32)
+        target.pixels.foreach_get(px)
+    finally:
+        state.restore()
+        bpy.data.materials.remove(mat)
+        bpy.data.images.remove(target)
+        for ng in groups:
+            if ng.users == 0:
+                for n in ng.nodes:
+                    img = getattr(n, "image", None)
+                    if img is not None and img.name.startswith("LinePose Depth") and img.users <= 1:
+                        n.image = None
+                        bpy.data.images.remove(img)
+                bpy.data.node_groups.remove(ng)
+
+    px = px.reshape(size, size, 4)
+    rgb = px[..., :3]
+    uncovered = rgb.max(axis=-1) > SENTINEL * 0.5
+    islands = uv_island_mask(obj, uv_map, size)
+    covered = islands & ~uncovered
+    fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64))
+    linear = np.where(uncovered[..., None], fill_lin[None, None, :], np.clip(rgb, 0.0, None)).astype(np.float32)
+    stem = os.path.splitext(os.path.basename(out_path))[0]
+    image = _save_png(stem, srgb_encode(linear), out_path)
+    image.filepath = out_path
+    mask_path = None
+    if opt.mask_path:
+        m = np.repeat(covered[..., None].astype(np.float32), 3, axis=-1)
+        mimg = _save_png(os.path.splitext(os.path.basename(opt.mask_path))[0], m, opt.mask_path)
+        bpy.data.images.remove(mimg)
+        mask_path = opt.mask_path
+    n_isl = int(islands.sum())
+    progress(1.0, "done")
+    return BakeResult(image=image, path=out_path, mask_path=mask_path,
+                      coverage=float(covered.sum()) / max(n_isl, 1), n_island_texels=n_isl, covered=covered,
+                      islands=islands, linear=linear, uv_map=uv_map, seconds=time.perf_counter() - t0)
+
+
+def textured_material(obj, image, uv_map: str, name: str | None = None) -> bpy.types.Material:
+    """A material showing ``image`` through ``uv_map`` (emission, as photos carry their own lighting), assigned
+    to every slot of ``obj``."""
+    mat = bpy.data.materials.new(name or f"{obj.name} Photo Texture")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.location = (-200, 0)
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    tex.location = (-500, 0)
+    uvn = nt.nodes.new("ShaderNodeUVMap")
+    uvn.uv_map = uv_map
+    uvn.location = (-700, 0)
+    nt.links.new(uvn.outputs[0], tex.inputs["Vector"])
+    nt.links.new(tex.outputs["Color"], em.inputs["Color"])
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    if not obj.material_slots:
+        obj.data.materials.append(mat)
+    for slot in obj.material_slots:
+        slot.material = mat
+    return mat

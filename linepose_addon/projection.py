@@ -1,0 +1,596 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Project photos onto a mesh through their cameras: perspective-correct per shading point, occlusion-aware.
+
+How it works
+------------
+For each photo (a ``PhotoView``: the image and the Blender camera that sees it):
+
+1. **Projection.** ``camera_matrix(view)`` = Blender's own projection of the camera
+   (``Object.calc_matrix_camera`` at the photo's size: lens, sensor fit and shift included) times the inverse of
+   its ``matrix_world`` (set by :func:`linepose_addon.camera.pose_to_blender_matrix_world`, the one pose
+   conversion). A shader node group evaluates ``clip = A · [P_world, 1]`` at every shading point and divides by
+   ``w`` (the depth along the viewing axis): ``u = (x/w + 1)/2``, ``v = (y/w + 1)/2`` — Blender's image space
+   (origin bottom-left), i.e. photo pixel ``x = u·width``, ``y = (1 − v)·height`` (top-left origin, y down, as in
+   DEVELOPERS.md). Nothing is interpolated per vertex, so large faces stay perspective-correct.
+2. **Visibility.** A depth map of every visible mesh in the scene (the object itself included, so it
+   shadows itself) is rasterised with NumPy through the same matrix at the photo's resolution, min-filtered over
+   3×3 pixels so occluder edges are treated conservatively, and stored in a float image (R = depth). The shader
+   reads it at the point's photo pixel (closest pixel) and keeps the photo only where
+   ``w <= depth·(1 + rel_bias) + abs_bias``; faces turned away from the camera (true normal · direction to the
+   camera <= 0) and points outside the frame or behind the camera get weight 0.
+3. **Weights** (for blending several photos): visibility × a ramp over the first ``feather_px`` pixels from the
+   frame border and from depth discontinuities (G channel of the depth image: distance in pixels to the nearest
+   depth edge, so seams are feathered) × a ramp over grazing angles × ``(cosθ · (f/w)²)^power`` — the number of
+   photo pixels per square metre of surface, i.e. the image resolution on the surface.
+
+The projection material shows ``Σ wᵢ cᵢ / Σ wᵢ`` as emission where ``Σ wᵢ > 0`` and the object's original
+material (or a fill colour) elsewhere, in Material Preview and in renders. Re-running after a new solve rebuilds
+the depth maps and matrices. The bake (``bake.py``) uses the same node groups.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from .properties import LinePoseError
+
+FAR_DEPTH = 60000.0  # depth written where no geometry is seen (fits a half float)
+PROP_ORIGINALS = "linepose_original_materials"
+PROP_PROJECTED = "linepose_projection"
+GROUP_PREFIX = "LinePose Projection"
+DEPTH_PREFIX = "LinePose Depth"
+
+
+class ProjectionError(LinePoseError):
+    """The projection cannot be built (no camera, no image, not a mesh, ...); the message says why."""
+
+
+@dataclass
+class ProjectionOptions:
+    """Parameters of the visibility test and of the blending weights (see the module docstring)."""
+
+    rel_bias: float = 0.015      # depth test tolerance, fraction of the depth
+    abs_bias: float = 0.02       # depth test tolerance, metres
+    feather_px: float = 12.0     # seam feathering width in photo pixels (frame border, depth edges)
+    edge_rel: float = 0.02       # a depth step above edge_rel·depth + edge_abs between neighbours is an edge
+    edge_abs: float = 0.05
+    min_cos: float = 0.05        # no photo below this cosine of the view angle
+    ramp_cos: float = 0.25       # weights ramp from 0 at min_cos to full at ramp_cos
+    power: float = 2.0           # exponent of the resolution-on-surface weight
+
+
+@dataclass
+class PhotoView:
+    """One photo and the camera that took it."""
+
+    name: str
+    image: bpy.types.Image
+    camera: bpy.types.Object
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return int(self.image.size[0]), int(self.image.size[1])
+
+
+def check_view(view: PhotoView) -> None:
+    if view.image is None:
+        raise ProjectionError(f"Photo '{view.name}' has no image")
+    w, h = view.size
+    if w <= 0 or h <= 0:
+        path = bpy.path.abspath(view.image.filepath) if view.image.filepath else view.image.name
+        raise ProjectionError(f"Image of photo '{view.name}' cannot be read (missing on disk?): {path}")
+    cam = view.camera
+    if cam is None or cam.type != 'CAMERA':
+        raise ProjectionError(f"Photo '{view.name}' has no camera yet: solve it and create its camera first")
+    if cam.data.type != 'PERSP':
+        raise ProjectionError(f"Camera '{cam.name}' of photo '{view.name}' is not a perspective camera")
+
+
+def view_from_photo(photo) -> PhotoView:
+    """A ``PhotoView`` of a ``LinePosePhoto`` (ProjectionError if it has no image or camera)."""
+    view = PhotoView(name=photo.name, image=photo.image, camera=photo.camera)
+    check_view(view)
+    return view
+
+
+def views_from_scene(scene, *, only_active: bool = False) -> list[PhotoView]:
+    """Every photo of the scene that has a readable image and a camera (or just the active one)."""
+    settings = scene.linepose
+    photos = list(settings.photos)
+    if only_active:
+        i = settings.active_photo_index
+        photos = [photos[i]] if 0 <= i < len(photos) else []
+    views = []
+    for photo in photos:
+        if photo.camera is not None and photo.image is not None:
+            views.append(view_from_photo(photo))
+    if not views:
+        raise ProjectionError("No photo with an image and a solved camera: solve a photo and create its camera")
+    return views
+
+
+# --- projection matrix ------------------------------------------------------------------------------------
+
+def camera_matrix(view: PhotoView, depsgraph=None) -> np.ndarray:
+    """(4, 4) world -> clip matrix of the view's camera at the photo's size (Blender's own camera model)."""
+    w, h = view.size
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    cam = view.camera
+    P = cam.calc_matrix_camera(depsgraph, x=w, y=h, scale_x=1.0, scale_y=1.0)
+    V = cam.matrix_world.normalized().inverted()
+    return np.array(P @ V, dtype=np.float64)
+
+
+def project_points(A: np.ndarray, width: int, height: int, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World points (M, 3) -> (photo pixels (M, 2) top-left origin y down, depth w (M,))."""
+    X = np.asarray(X, dtype=np.float64)
+    clip = X @ A[:3, :3].T + A[:3, 3]
+    w = X @ A[3, :3] + A[3, 3]
+    u = (clip[:, 0] / w + 1.0) * 0.5
+    v = (clip[:, 1] / w + 1.0) * 0.5
+    return np.stack([u * width, (1.0 - v) * height], axis=-1), w
+
+
+# --- depth map ---------------------------------------------------------------------------------------------
+
+def scene_triangles(depsgraph, exclude=()) -> np.ndarray:
+    """(T, 3, 3) world-space triangles of every evaluated mesh instance visible in renders."""
+    tris = []
+    skip = {o.name for o in exclude}
+    for inst in depsgraph.object_instances:
+        ob = inst.object
+        if ob.type not in {'MESH', 'CURVE', 'SURFACE', 'META', 'FONT', 'CURVES'} or ob.name in skip:
+            continue
+        orig = ob.original
+        if orig.hide_render or not orig.visible_get():
+            continue
+        try:
+            me = ob.to_mesh()
+        except RuntimeError:
+            continue
+        if me is None:
+            continue
+        try:
+            me.calc_loop_triangles()
+            n_v, n_t = len(me.vertices), len(me.loop_triangles)
+            if n_t:
+                co = np.empty(n_v * 3, dtype=np.float64)
+                me.vertices.foreach_get("co", co)
+                idx = np.empty(n_t * 3, dtype=np.int64)
+                me.loop_triangles.foreach_get("vertices", idx)
+                M = np.array(inst.matrix_world, dtype=np.float64)
+                co = co.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3]
+                tris.append(co[idx.reshape(-1, 3)])
+        finally:
+            ob.to_mesh_clear()
+    if not tris:
+        return np.zeros((0, 3, 3))
+    return np.concatenate(tris)
+
+
+def _clip_near(clip: np.ndarray, near: float) -> np.ndarray:
+    """Clip (T, 3, 4) clip-space triangles against w >= near; returns (T', 3, 4)."""
+    inside = clip[..., 3] >= near
+    full = clip[inside.all(axis=1)]
+    part = clip[inside.any(axis=1) & ~inside.all(axis=1)]
+    out = [full]
+    for tri in part:
+        poly = []
+        for i in range(3):
+            a, b = tri[i], tri[(i + 1) % 3]
+            ia, ib = a[3] >= near, b[3] >= near
+            if ia:
+                poly.append(a)
+            if ia != ib:
+                s = (near - a[3]) / (b[3] - a[3])
+                poly.append(a + s * (b - a))
+        for k in range(1, len(poly) - 1):
+            out.append(np.stack([poly[0], poly[k], poly[k + 1]])[None])
+    return np.concatenate(out) if len(out) > 1 else full
+
+
+def _raster(buf: np.ndarray, sx: np.ndarray, sy: np.ndarray, iw: np.ndarray, small: int = 8) -> None:
+    """Min-depth rasterisation of screen triangles into ``buf`` (H, W; row 0 = bottom).
+
+    sx, sy: (T, 3) pixel coordinates (x right, y up, pixel centres at +0.5); iw: (T, 3) 1/depth (linear in
+    screen space). Pixel centres inside a triangle (edges included) get its depth if nearer.
+    """
+    H, W = buf.shape
+    x0 = np.floor(sx.min(axis=1) - 0.5).astype(np.int64) + 1
+    x1 = np.floor(sx.max(axis=1) - 0.5).astype(np.int64)
+    y0 = np.floor(sy.min(axis=1) - 0.5).astype(np.int64) + 1
+    y1 = np.floor(sy.max(axis=1) - 0.5).astype(np.int64)
+    x0, y0 = np.maximum(x0, 0), np.maximum(y0, 0)
+    x1, y1 = np.minimum(x1, W - 1), np.minimum(y1, H - 1)
+    keep = (x1 >= x0) & (y1 >= y0)
+    area = (sx[:, 1] - sx[:, 0]) * (sy[:, 2] - sy[:, 0]) - (sx[:, 2] - sx[:, 0]) * (sy[:, 1] - sy[:, 0])
+    keep &= np.abs(area) > 1e-12
+    idx = np.nonzero(keep)[0]
+    if not len(idx):
+        return
+    bw, bh = x1 - x0 + 1, y1 - y0 + 1
+    is_small = (bw <= small) & (bh <= small)
+
+    def weights(px, py, t):
+        # barycentric weights of pixel centres (px, py) in triangles t (broadcast)
+        ax, ay = sx[t, 0], sy[t, 0]
+        bx, by = sx[t, 1], sy[t, 1]
+        cx, cy = sx[t, 2], sy[t, 2]
+        a = area[t]
+        l1 = ((cx - bx) * (py - by) - (cy - by) * (px - bx)) / a
+        l2 = ((ax - cx) * (py - cy) - (ay - cy) * (px - cx)) / a
+        return l1, l2, 1.0 - l1 - l2
+
+    eps = -1e-7
+    # small triangles: all at once on a small x small grid
+    ts = idx[is_small[idx]]
+    for start in range(0, len(ts), 65536):
+        t = ts[start:start + 65536]
+        gy, gx = np.mgrid[0:small, 0:small]
+        px = x0[t, None] + gx.ravel()[None]
+        py = y0[t, None] + gy.ravel()[None]
+        valid = (px <= x1[t, None]) & (py <= y1[t, None])
+        tt = t[:, None]
+        l1, l2, l3 = weights(px + 0.5, py + 0.5, tt)
+        inside = valid & (l1 >= eps) & (l2 >= eps) & (l3 >= eps)
+        iwp = l1 * iw[tt, 0] + l2 * iw[tt, 1] + l3 * iw[tt, 2]
+        inside &= iwp > 0
+        d = 1.0 / np.where(inside, iwp, 1.0)
+        np.minimum.at(buf, (py[inside], px[inside]), d[inside])
+    # large triangles: one at a time over their bounding box
+    for t in idx[~is_small[idx]]:
+        py, px = np.mgrid[y0[t]:y1[t] + 1, x0[t]:x1[t] + 1]
+        l1, l2, l3 = weights(px + 0.5, py + 0.5, t)
+        iwp = l1 * iw[t, 0] + l2 * iw[t, 1] + l3 * iw[t, 2]
+        inside = (l1 >= eps) & (l2 >= eps) & (l3 >= eps) & (iwp > 0)
+        sub = buf[y0[t]:y1[t] + 1, x0[t]:x1[t] + 1]
+        d = 1.0 / np.where(inside, iwp, 1.0)
+        np.copyto(sub, np.minimum(sub, d), where=inside)
+
+
+def _min3(a: np.ndarray) -> np.ndarray:
+    p = np.pad(a, 1, mode="edge")
+    out = a.copy()
+    H, W = a.shape
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            np.minimum(out, p[dy:dy + H, dx:dx + W], out=out)
+    return out
+
+
+def depth_edge_distance(depth: np.ndarray, opts: ProjectionOptions) -> np.ndarray:
+    """(H, W) distance in pixels (chessboard, capped at feather_px) to the nearest depth discontinuity."""
+    H, W = depth.shape
+    edge = np.zeros((H, W), dtype=bool)
+    for axis in (0, 1):
+        d = np.abs(np.diff(depth, axis=axis))
+        m = np.minimum(np.take(depth, range(depth.shape[axis] - 1), axis=axis),
+                       np.take(depth, range(1, depth.shape[axis]), axis=axis))
+        step = d > opts.edge_rel * m + opts.edge_abs
+        if axis == 0:
+            edge[:-1] |= step
+            edge[1:] |= step
+        else:
+            edge[:, :-1] |= step
+            edge[:, 1:] |= step
+    cap = int(np.ceil(opts.feather_px))
+    dist = np.full((H, W), float(cap), dtype=np.float32)
+    cur = edge
+    for k in range(cap):
+        dist[cur & (dist > k)] = k
+        p = np.pad(cur, 1)
+        cur = (p[1:-1, 1:-1] | p[:-2, 1:-1] | p[2:, 1:-1] | p[1:-1, :-2] | p[1:-1, 2:]
+               | p[:-2, :-2] | p[:-2, 2:] | p[2:, :-2] | p[2:, 2:])
+    return dist
+
+
+def depth_map(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | None = None, exclude=(),
+              A: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(depth (H, W), edge distance (H, W)) of the scene seen by the view's camera, rows from the bottom.
+
+    Depth is ``w`` (distance along the viewing axis), ``FAR_DEPTH`` where nothing is seen, min-filtered 3×3.
+    """
+    opts = opts or ProjectionOptions()
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    if A is None:
+        A = camera_matrix(view, depsgraph)
+    w, h = view.size
+    tris = scene_triangles(depsgraph, exclude)
+    buf = np.full((h, w), np.inf, dtype=np.float64)
+    if len(tris):
+        near = max(float(view.camera.data.clip_start) * 0.5, 1e-4)
+        hom = np.concatenate([tris, np.ones(tris.shape[:2] + (1,))], axis=-1)
+        clip = hom @ A.T
+        clip = clip[~(clip[..., 3] < near).all(axis=1)]
+        clip = _clip_near(clip, near)
+        wv = clip[..., 3]
+        sx = (clip[..., 0] / wv + 1.0) * 0.5 * w
+        sy = (clip[..., 1] / wv + 1.0) * 0.5 * h
+        # drop triangles entirely outside the frame
+        out = ((sx.max(1) < 0) | (sx.min(1) > w) | (sy.max(1) < 0) | (sy.min(1) > h))
+        _raster(buf, sx[~out], sy[~out], 1.0 / wv[~out])
+    buf = np.minimum(buf, FAR_DEPTH)
+    depth = _min3(buf)
+    return depth.astype(np.float32), depth_edge_distance(depth, opts)
+
+
+def _store_image(name: str, rgba: np.ndarray) -> bpy.types.Image:
+    h, w = rgba.shape[:2]
+    img = bpy.data.images.get(name)
+    if img is not None and (tuple(img.size) != (w, h) or not img.is_float):
+        bpy.data.images.remove(img)
+        img = None
+    if img is None:
+        img = bpy.data.images.new(name, width=w, height=h, alpha=True, float_buffer=True)
+    img.colorspace_settings.is_data = True
+    if hasattr(img, "use_half_precision"):
+        img.use_half_precision = False
+    img.pixels.foreach_set(rgba.astype(np.float32).ravel())
+    img.update()
+    img.file_format = 'OPEN_EXR'
+    try:
+        img.pack()  # saved inside the .blend, so the projection survives a reload
+    except RuntimeError:
+        pass
+    return img
+
+
+def depth_image(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | None = None,
+                A: np.ndarray | None = None) -> bpy.types.Image:
+    """The float image (R = depth, G = distance to depth edges) the projection group reads."""
+    depth, dist = depth_map(view, depsgraph, opts=opts, A=A)
+    rgba = np.zeros(depth.shape + (4,), dtype=np.float32)
+    rgba[..., 0] = depth
+    rgba[..., 1] = dist
+    rgba[..., 3] = 1.0
+    return _store_image(f"{DEPTH_PREFIX} {view.name}", rgba)
+
+
+# --- shader nodes ----------------------------------------------------------------------------------------
+
+class _Builder:
+    """Small helper to wire math nodes: inputs are sockets or numbers."""
+
+    def __init__(self, nt):
+        self.nt = nt
+        self.x = 0
+
+    def node(self, kind, **attrs):
+        n = self.nt.nodes.new(kind)
+        for k, v in attrs.items():
+            setattr(n, k, v)
+        n.location = (self.x, 0)
+        self.x += 40
+        n.hide = True
+        return n
+
+    def _feed(self, sock, value):
+        if isinstance(value, bpy.types.NodeSocket):
+            self.nt.links.new(value, sock)
+        else:
+            sock.default_value = value
+
+    def math(self, op, a, b=0.0, c=0.0, clamp=False):
+        n = self.node("ShaderNodeMath", operation=op, use_clamp=clamp)
+        self._feed(n.inputs[0], a)
+        self._feed(n.inputs[1], b)
+        self._feed(n.inputs[2], c)
+        return n.outputs[0]
+
+    def vmath(self, op, a, b=(0.0, 0.0, 0.0), scale=None):
+        n = self.node("ShaderNodeVectorMath", operation=op)
+        self._feed(n.inputs[0], a)
+        self._feed(n.inputs[1], b)
+        if scale is not None:
+            self._feed(n.inputs["Scale"], scale)
+        out = "Value" if op in {"DOT_PRODUCT", "LENGTH", "DISTANCE"} else "Vector"
+        return n.outputs[out]
+
+    def clamp01(self, a):
+        return self.math("MAXIMUM", a, 0.0, clamp=True)
+
+
+def _group_interface(ng):
+    ng.interface.new_socket("Color", in_out='OUTPUT', socket_type='NodeSocketColor')
+    ng.interface.new_socket("Weight", in_out='OUTPUT', socket_type='NodeSocketFloat')
+
+
+def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
+                     opts: ProjectionOptions | None = None) -> bpy.types.ShaderNodeTree:
+    """The node group "LinePose Projection <photo>" with outputs Color (the photo at the shading point) and
+    Weight (0 where the photo does not see the point; see the module docstring). Rebuilt on every call."""
+    opts = opts or ProjectionOptions()
+    name = f"{GROUP_PREFIX} {view.name}"
+    ng = bpy.data.node_groups.get(name)
+    if ng is None:
+        ng = bpy.data.node_groups.new(name, 'ShaderNodeTree')
+        _group_interface(ng)
+    ng.nodes.clear()
+    b = _Builder(ng)
+    w_px, h_px = view.size
+    fx = abs(A[0, 0]) * 0.5 * w_px  # focal length in photo pixels (clip x scale times half width)
+    C = np.array(view.camera.matrix_world.translation, dtype=np.float64)
+
+    geo = b.node("ShaderNodeNewGeometry")
+    P = geo.outputs["Position"]
+    Ng = geo.outputs["True Normal"]
+
+    def row(i):
+        return b.math("ADD", b.vmath("DOT_PRODUCT", P, tuple(A[i, :3])), float(A[i, 3]))
+
+    x, y, w = row(0), row(1), row(3)
+    u = b.math("MULTIPLY_ADD", b.math("DIVIDE", x, w), 0.5, 0.5)
+    v = b.math("MULTIPLY_ADD", b.math("DIVIDE", y, w), 0.5, 0.5)
+    uv = b.node("ShaderNodeCombineXYZ")
+    b._feed(uv.inputs[0], u)
+    b._feed(uv.inputs[1], v)
+    uvv = uv.outputs[0]
+
+    photo = b.node("ShaderNodeTexImage", image=view.image, interpolation='Linear', extension='EXTEND')
+    b._feed(photo.inputs["Vector"], uvv)
+    dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='EXTEND')
+    b._feed(dtex.inputs["Vector"], uvv)
+    sep = b.node("ShaderNodeSeparateColor", mode='RGB')
+    b._feed(sep.inputs[0], dtex.outputs["Color"])
+    d_map, edge_dist = sep.outputs[0], sep.outputs[1]
+
+    # visibility: in front of the camera and not behind the depth map
+    thr = b.math("MULTIPLY_ADD", d_map, 1.0 + opts.rel_bias, opts.abs_bias)
+    vis = b.math("MULTIPLY", b.math("LESS_THAN", w, thr), b.math("GREATER_THAN", w, 1e-4))
+    # feathering: frame border and depth edges
+    F = max(opts.feather_px, 1e-3)
+    bu = b.math("MULTIPLY", b.math("MINIMUM", u, b.math("SUBTRACT", 1.0, u)), w_px / F, clamp=True)
+    bv = b.math("MULTIPLY", b.math("MINIMUM", v, b.math("SUBTRACT", 1.0, v)), h_px / F, clamp=True)
+    be = b.math("MULTIPLY", edge_dist, 1.0 / F, clamp=True)
+    feather = b.math("MULTIPLY", b.math("MULTIPLY", bu, bv), be)
+    # view angle and resolution on the surface
+    to_cam = b.vmath("NORMALIZE", b.vmath("SUBTRACT", tuple(C), P))
+    cos = b.vmath("DOT_PRODUCT", Ng, to_cam)
+    ramp = b.math("MULTIPLY", b.math("SUBTRACT", cos, opts.min_cos), 1.0 / (opts.ramp_cos - opts.min_cos),
+                  clamp=True)
+    ppm = b.math("DIVIDE", fx / 100.0, w)  # photo pixels per metre / 100 at the point
+    res = b.math("MULTIPLY", b.clamp01(cos), b.math("MULTIPLY", ppm, ppm))
+    resw = b.math("POWER", b.math("MAXIMUM", res, 1e-12), opts.power)
+    weight = b.math("MULTIPLY", b.math("MULTIPLY", vis, feather), b.math("MULTIPLY", ramp, resw))
+
+    out = b.node("NodeGroupOutput")
+    ng.links.new(photo.outputs["Color"], out.inputs["Color"])
+    ng.links.new(weight, out.inputs["Weight"])
+    return ng
+
+
+def blend_nodes(nt, groups, x=-600, y=0):
+    """Add the groups to ``nt`` and blend them: returns (color socket = Σwc/Σw, coverage socket = Σw > 0)."""
+    b = _Builder(nt)
+    b.x = x
+    total_w, total_c = None, None
+    for ng in groups:
+        g = b.node("ShaderNodeGroup")
+        g.node_tree = ng
+        g.location = (x, y)
+        y -= 60
+        col = b.vmath("SCALE", g.outputs["Color"], scale=g.outputs["Weight"])
+        total_c = col if total_c is None else b.vmath("ADD", total_c, col)
+        total_w = g.outputs["Weight"] if total_w is None else b.math("ADD", total_w, g.outputs["Weight"])
+    inv = b.math("DIVIDE", 1.0, b.math("MAXIMUM", total_w, 1e-20))
+    color = b.vmath("SCALE", total_c, scale=inv)
+    cover = b.math("GREATER_THAN", total_w, 1e-12)
+    return color, cover
+
+
+# --- the projection material on an object ---------------------------------------------------------------
+
+def _check_mesh(obj):
+    if obj is None or obj.type != 'MESH':
+        raise ProjectionError("Select a mesh object to project the photo onto")
+
+
+def build_views(scene, views, opts: ProjectionOptions | None = None, depsgraph=None):
+    """Depth image + node group for every view (after checking them all); returns the groups."""
+    for view in views:
+        check_view(view)
+    if depsgraph is None:
+        bpy.context.view_layer.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    groups = []
+    for view in views:
+        A = camera_matrix(view, depsgraph)
+        img = depth_image(view, depsgraph, opts=opts, A=A)
+        groups.append(projection_group(view, img, A, opts))
+    return groups
+
+
+def _surface_link(mat):
+    if mat is None or not mat.use_nodes or mat.node_tree is None:
+        return None, None
+    nt = mat.node_tree
+    outs = [n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial"]
+    active = [n for n in outs if n.is_active_output] or outs
+    if not active:
+        return None, None
+    out = active[0]
+    sock = out.inputs["Surface"]
+    return out, (sock.links[0].from_socket if sock.links else None)
+
+
+def _projection_material(base, groups, fill_color, name):
+    """A copy of ``base`` (or a new fill-colour material) showing the blended photos where they cover."""
+    if base is not None and base.use_nodes and base.node_tree is not None:
+        mat = base.copy()
+    else:
+        mat = bpy.data.materials.new(name)
+        mat.use_nodes = True
+        mat.node_tree.nodes.clear()
+    mat.name = name
+    nt = mat.node_tree
+    out, under = _surface_link(mat)
+    if out is None:
+        out = nt.nodes.new("ShaderNodeOutputMaterial")
+    if under is None or base is None:
+        fill = nt.nodes.new("ShaderNodeEmission")
+        fill.inputs["Color"].default_value = tuple(fill_color[:3]) + (1.0,)
+        fill.location = (out.location.x - 400, out.location.y - 200)
+        under = fill.outputs[0]
+    color, cover = blend_nodes(nt, groups, x=out.location.x - 900, y=out.location.y - 300)
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.location = (out.location.x - 400, out.location.y - 350)
+    nt.links.new(color, em.inputs["Color"])
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    mix.location = (out.location.x - 200, out.location.y)
+    nt.links.new(cover, mix.inputs["Fac"])
+    nt.links.new(under, mix.inputs[1])
+    nt.links.new(em.outputs[0], mix.inputs[2])
+    nt.links.new(mix.outputs[0], out.inputs["Surface"])
+    mat[PROP_PROJECTED] = True
+    return mat
+
+
+def remove_projection(obj) -> bool:
+    """Give ``obj`` its original materials back (True if it had a projection)."""
+    names = obj.get(PROP_ORIGINALS)
+    if names is None:
+        return False
+    names = list(names)
+    slots = obj.material_slots
+    for i, slot in enumerate(slots):
+        old = slot.material
+        orig = bpy.data.materials.get(names[i]) if i < len(names) and names[i] else None
+        slot.material = orig
+        if old is not None and old.get(PROP_PROJECTED) and old.users == 0:
+            bpy.data.materials.remove(old)
+    while len(obj.data.materials) > len(names):  # a slot added for a mesh without materials
+        obj.data.materials.pop()
+    del obj[PROP_ORIGINALS]
+    return True
+
+
+def project_photos(scene, obj, views, *, keep_material: bool = True, fill_color=(0.5, 0.5, 0.5, 1.0),
+                   opts: ProjectionOptions | None = None) -> list[bpy.types.Material]:
+    """Show the photos of ``views`` on ``obj`` (see the module docstring); returns the projection materials.
+
+    ``keep_material``: where no photo sees the surface it keeps its original material; otherwise it shows
+    ``fill_color``. Re-running replaces the previous projection. ProjectionError for bad input (nothing changed).
+    """
+    _check_mesh(obj)
+    if not views:
+        raise ProjectionError("No photo to project")
+    groups = build_views(scene, views, opts)
+    if obj.get(PROP_ORIGINALS) is not None:
+        remove_projection(obj)
+    originals = [slot.material.name if slot.material is not None else "" for slot in obj.material_slots]
+    if not obj.material_slots:
+        obj.data.materials.append(None)
+    obj[PROP_ORIGINALS] = originals
+    mats = []
+    for i, slot in enumerate(obj.material_slots):
+        base = slot.material if keep_material else None
+        label = base.name if base is not None else "Fill"
+        mat = _projection_material(base, groups, fill_color, f"{label} [LinePose {obj.name}]")
+        slot.material = mat
+        mats.append(mat)
+    return mats
