@@ -15,6 +15,12 @@ import importlib
 
 MODULES = (
     "properties",
+    "operators.photos",
+    "operators.lines",
+    "operators.pairs",
+    "operators.solve",
+    "operators.camera_ops",
+    "operators.io",
     "overlay",
     "operators.draw",
 )

@@ -30,7 +30,7 @@ Intrinsics -> Blender camera (:func:`apply_intrinsics`), with ``S = max(width, h
 """
 
 import bpy
-from mathutils import Matrix
+from mathutils import Matrix, Vector
 
 from ..solver import Intrinsics
 from .properties import PhotoError
@@ -43,13 +43,10 @@ def pose_to_blender_matrix_world(R, t) -> Matrix:
 
     R: (3, 3) rotation (any nested sequence or array), t: (3,) translation. See the module docstring.
     """
-    Rm = Matrix([[float(R[i][j]) for j in range(3)] for i in range(3)])
-    tv = [float(t[i]) for i in range(3)]
-    Rt = Rm.transposed()
-    C = -(Rt @ Matrix(((tv[0],), (tv[1],), (tv[2],))))
-    rot = Rt @ _FLIP_YZ
-    M = rot.to_4x4()
-    M[0][3], M[1][3], M[2][3] = C[0][0], C[1][0], C[2][0]
+    Rt = Matrix([[float(R[i][j]) for j in range(3)] for i in range(3)]).transposed()
+    C = -(Rt @ Vector([float(t[i]) for i in range(3)]))
+    M = (Rt @ _FLIP_YZ).to_4x4()
+    M.translation = C
     return M
 
 

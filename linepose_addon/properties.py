@@ -142,7 +142,11 @@ def unregister():
 
 # --- helpers ---------------------------------------------------------------------------------------------------
 
-class PhotoError(ValueError):
+class LinePoseError(Exception):
+    """A user mistake or unusable input on the add-on side; the message is meant for the user."""
+
+
+class PhotoError(LinePoseError):
     """A photo cannot be used as it is (no image, image not loadable); the message says why."""
 
 

@@ -1,0 +1,92 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""3D lines from the selected mesh edges (Edit Mode), and removing lines."""
+
+import bpy
+
+from .. import headless
+from . import USER_ERRORS, poll_photo, report_error
+
+
+class LINEPOSE_OT_add_lines_3d(bpy.types.Operator):
+    """Add the selected mesh edges (a collinear chain makes one line), or two selected vertices, as 3D lines
+    in world coordinates"""
+
+    bl_idname = "linepose.add_lines_3d"
+    bl_label = "Add 3D Lines from Selection"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        if poll_photo(cls, context, need_image=False) is None:
+            return False
+        if context.mode != 'EDIT_MESH':
+            cls.poll_message_set("Enter Edit Mode on a mesh and select edges (or two vertices)")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            uids = headless.add_lines_3d_from_edit_mesh(context, photo)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        if not uids:
+            self.report({'WARNING'}, "The selected lines are already in the photo's 3D lines")
+            return {'CANCELLED'}
+        self.report({'INFO'}, f"Added {len(uids)} 3D line{'s' if len(uids) != 1 else ''}")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_remove_line_3d(bpy.types.Operator):
+    """Remove the active 3D line and its pairs"""
+
+    bl_idname = "linepose.remove_line_3d"
+    bl_label = "Remove 3D Line"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = poll_photo(cls, context, need_image=False)
+        if photo is None:
+            return False
+        if not 0 <= photo.active_line_3d_index < len(photo.lines_3d):
+            cls.poll_message_set("No active 3D line")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            headless.remove_line_3d(photo, photo.lines_3d[photo.active_line_3d_index].uid)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_remove_line_2d(bpy.types.Operator):
+    """Remove the active 2D line and its pairs"""
+
+    bl_idname = "linepose.remove_line_2d"
+    bl_label = "Remove 2D Line"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = poll_photo(cls, context, need_image=False)
+        if photo is None:
+            return False
+        if not 0 <= photo.active_line_2d_index < len(photo.lines_2d):
+            cls.poll_message_set("No active 2D line")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            headless.remove_line_2d(photo, photo.lines_2d[photo.active_line_2d_index].uid)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        return {'FINISHED'}
+
+
+CLASSES = (LINEPOSE_OT_add_lines_3d, LINEPOSE_OT_remove_line_3d, LINEPOSE_OT_remove_line_2d)

@@ -1,0 +1,67 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Pair the active 2D line with the active 3D line; unpair."""
+
+import bpy
+
+from .. import headless
+from . import USER_ERRORS, poll_photo, report_error
+
+
+class LINEPOSE_OT_pair(bpy.types.Operator):
+    """Pair the active 2D line with the active 3D line (a 2D line already paired is re-paired)"""
+
+    bl_idname = "linepose.pair"
+    bl_label = "Pair Lines"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = poll_photo(cls, context, need_image=False)
+        if photo is None:
+            return False
+        if not 0 <= photo.active_line_2d_index < len(photo.lines_2d):
+            cls.poll_message_set("No active 2D line: draw or select a line on the photo")
+            return False
+        if not 0 <= photo.active_line_3d_index < len(photo.lines_3d):
+            cls.poll_message_set("No active 3D line: add lines from mesh edges in Edit Mode")
+            return False
+        return True
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        a = photo.lines_2d[photo.active_line_2d_index].uid
+        b = photo.lines_3d[photo.active_line_3d_index].uid
+        try:
+            headless.pair_lines(photo, a, b)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        self.report({'INFO'}, f"Paired 2D line {a} with 3D line {b} ({len(photo.pairs)} pairs)")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_unpair(bpy.types.Operator):
+    """Remove the active pair (the lines stay)"""
+
+    bl_idname = "linepose.unpair"
+    bl_label = "Unpair"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        photo = poll_photo(cls, context, need_image=False)
+        if photo is None:
+            return False
+        if not 0 <= photo.active_pair_index < len(photo.pairs):
+            cls.poll_message_set("No active pair")
+            return False
+        return True
+
+    def execute(self, context):
+        try:
+            headless.unpair(headless.active_photo(context))
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        return {'FINISHED'}
+
+
+CLASSES = (LINEPOSE_OT_pair, LINEPOSE_OT_unpair)

@@ -1,0 +1,46 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Solve the active photo's camera with the bundled solver."""
+
+import bpy
+from bpy.props import BoolProperty
+
+from .. import headless
+from . import USER_ERRORS, poll_photo, report_error
+
+
+class LINEPOSE_OT_solve(bpy.types.Operator):
+    """Compute the camera pose (and focal length if enabled) of the active photo from its enabled pairs"""
+
+    bl_idname = "linepose.solve"
+    bl_label = "Solve Camera"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    update_camera: BoolProperty(name="Update Camera", default=True,
+                                description="Create or update the photo's Blender camera from the solution")
+
+    @classmethod
+    def poll(cls, context):
+        photo = poll_photo(cls, context)
+        if photo is None:
+            return False
+        if not any(p.enabled for p in photo.pairs):
+            cls.poll_message_set("No enabled pairs: pair 2D lines with 3D lines first")
+            return False
+        return True
+
+    def execute(self, context):
+        scene = context.scene
+        photo = headless.active_photo(context)
+        try:
+            res = headless.solve_photo(scene, photo)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        if self.update_camera:
+            headless.create_or_update_camera(scene, photo)
+        n = len(res.inliers)
+        focal = f", f {res.intrinsics.fx:.1f} px" if photo.estimate_focal else ""
+        self.report({'INFO'}, f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}")
+        return {'FINISHED'}
+
+
+CLASSES = (LINEPOSE_OT_solve,)
