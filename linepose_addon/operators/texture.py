@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Project the photo(s) onto the selected mesh and bake them into its texture."""
+
+import os
+
+import bpy
+from bpy.props import BoolProperty, FloatVectorProperty, IntProperty, StringProperty
+
+from .. import bake, projection
+from . import USER_ERRORS, report_error
+
+
+def _poll_mesh_and_photo(cls, context):
+    obj = context.active_object
+    if obj is None or obj.type != 'MESH':
+        cls.poll_message_set("Select a mesh object (the model to texture)")
+        return False
+    if obj.mode != 'OBJECT':
+        cls.poll_message_set("Switch to Object Mode first")
+        return False
+    scene = context.scene
+    if not hasattr(scene, "linepose") or not scene.linepose.photos:
+        cls.poll_message_set("No photo: add a photo and solve its camera first")
+        return False
+    if not any(p.camera is not None and p.image is not None for p in scene.linepose.photos):
+        cls.poll_message_set("No photo has a camera yet: solve a photo and create its camera")
+        return False
+    return True
+
+
+def _views(context, all_photos):
+    return projection.views_from_scene(context.scene, only_active=not all_photos)
+
+
+class LINEPOSE_OT_project_photo(bpy.types.Operator):
+    """Show the photo on the active mesh through its solved camera: perspective-correct, only where the camera
+    sees the surface (hidden and back-facing parts keep their material or the fill colour)"""
+
+    bl_idname = "linepose.project_photo"
+    bl_label = "Project Photo"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    all_photos: BoolProperty(name="All Photos", default=False,
+                             description="Blend every photo that has a camera, not only the active one")
+    keep_material: BoolProperty(name="Keep Material", default=True,
+                                description="Where no photo sees the surface, show the original material "
+                                            "(otherwise the fill colour)")
+    fill_color: FloatVectorProperty(name="Fill Colour", subtype='COLOR', size=4, min=0.0, max=1.0,
+                                    default=(0.5, 0.5, 0.5, 1.0))
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh_and_photo(cls, context)
+
+    def execute(self, context):
+        obj = context.active_object
+        try:
+            views = _views(context, self.all_photos)
+            projection.project_photos(context.scene, obj, views, keep_material=self.keep_material,
+                                      fill_color=tuple(self.fill_color))
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        names = ", ".join(v.name for v in views)
+        self.report({'INFO'}, f"Projected {names} onto '{obj.name}'")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_remove_projection(bpy.types.Operator):
+    """Give the active mesh back the materials it had before Project Photo"""
+
+    bl_idname = "linepose.remove_projection"
+    bl_label = "Remove Projection"
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.get(projection.PROP_ORIGINALS) is None:
+            cls.poll_message_set("The active object has no photo projection")
+            return False
+        return True
+
+    def execute(self, context):
+        projection.remove_projection(context.active_object)
+        self.report({'INFO'}, "Original materials restored")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_bake_texture(bpy.types.Operator):
+    """Bake the projected photo(s) into the active mesh's UV layout and save the texture as PNG"""
+
+    bl_idname = "linepose.bake_texture"
+    bl_label = "Bake Texture"
+    bl_options = {'REGISTER'}  # noqa: RUF012 (Blender wants a set)
+
+    filepath: StringProperty(name="File Path", subtype='FILE_PATH', default="",
+                             description="Where to save the baked texture (PNG)")
+    filter_glob: StringProperty(default="*.png", options={'HIDDEN'})
+    size: IntProperty(name="Size", default=2048, min=16, max=16384, description="Texture width = height, px")
+    margin: IntProperty(name="Margin", default=16, min=0, max=256,
+                        description="Texels of edge extension around the UV islands")
+    all_photos: BoolProperty(name="All Photos", default=True,
+                             description="Blend every photo that has a camera, not only the active one")
+    fill_color: FloatVectorProperty(name="Fill Colour", subtype='COLOR', size=4, min=0.0, max=1.0,
+                                    default=(0.5, 0.5, 0.5, 1.0),
+                                    description="Colour of texels no photo sees")
+    smart_uv: BoolProperty(name="Smart UV Project", default=False,
+                           description="When the mesh has no UV map, make one with Smart UV Project")
+    save_mask: BoolProperty(name="Save Coverage Mask", default=False,
+                            description="Also save <name>_mask.png: white where a photo covers the texel")
+    apply_material: BoolProperty(name="Use Baked Texture", default=False,
+                                 description="Afterwards give the mesh a material showing the baked texture "
+                                             "(otherwise its original materials are kept)")
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh_and_photo(cls, context)
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            obj = context.active_object
+            self.filepath = bpy.path.clean_name(f"{obj.name}_photo") + ".png"
+        if not context.active_object.data.uv_layers:
+            self.smart_uv = True
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def execute(self, context):
+        obj = context.active_object
+        path = bpy.path.abspath(self.filepath) if self.filepath else ""
+        if path and not path.lower().endswith(".png"):
+            path += ".png"
+        if not path or os.path.isdir(path):
+            self.report({'ERROR'}, "Choose a file name for the baked texture")
+            return {'CANCELLED'}
+        mask = os.path.splitext(path)[0] + "_mask.png" if self.save_mask else None
+        opt = bake.BakeOptions(size=self.size, margin=self.margin, fill_color=tuple(self.fill_color),
+                               smart_uv=self.smart_uv, mask_path=mask)
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+
+        def progress(fraction, _message):
+            wm.progress_update(int(100 * fraction))
+
+        try:
+            views = _views(context, self.all_photos)
+            res = bake.bake_photos(context.scene, obj, views, path, opt, progress=progress)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        finally:
+            wm.progress_end()
+        if self.apply_material:
+            bake.textured_material(obj, res.image, res.uv_map)
+        self.report({'INFO'}, f"Baked {len(views)} photo(s) into {path}: {100 * res.coverage:.1f} % of the "
+                              f"texels covered, {res.seconds:.1f} s")
+        return {'FINISHED'}
+
+
+CLASSES = (LINEPOSE_OT_project_photo, LINEPOSE_OT_remove_projection, LINEPOSE_OT_bake_texture)
