@@ -21,6 +21,7 @@ MODULES = (
     "operators.solve",
     "operators.camera_ops",
     "operators.io",
+    "operators.texture",
     "overlay",
     "operators.draw",
 )
