@@ -18,13 +18,27 @@ def skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (..., 3) arrays (np.cross without its axis handling overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def so3_exp(w: np.ndarray) -> np.ndarray:
     """Rodrigues: (3,) rotation vector -> (3, 3) rotation."""
-    th = float(np.sqrt(w @ w))
-    W = skew(w)
-    if th < 1e-8:
-        return np.eye(3) + W + 0.5 * (W @ W)
-    return np.eye(3) + (np.sin(th) / th) * W + ((1.0 - np.cos(th)) / (th * th)) * (W @ W)
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    th2 = x * x + y * y + z * z
+    if th2 < 1e-16:
+        a, b = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
+    else:
+        th = th2 ** 0.5
+        a, b = np.sin(th) / th, (1.0 - np.cos(th)) / th2
+    return np.array([
+        [1.0 - b * (y * y + z * z), b * x * y - a * z, b * x * z + a * y],
+        [b * x * y + a * z, 1.0 - b * (x * x + z * z), b * y * z - a * x],
+        [b * x * z - a * y, b * y * z + a * x, 1.0 - b * (x * x + y * y)],
+    ])
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
@@ -117,10 +131,11 @@ def image_lines(lines_2d: np.ndarray) -> np.ndarray:
 
     ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line.
     """
-    p1 = np.concatenate([lines_2d[:, 0], np.ones((len(lines_2d), 1))], axis=1)
-    p2 = np.concatenate([lines_2d[:, 1], np.ones((len(lines_2d), 1))], axis=1)
-    lines = np.cross(p1, p2)
-    return lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True)
+    x1, y1 = lines_2d[:, 0, 0], lines_2d[:, 0, 1]
+    x2, y2 = lines_2d[:, 1, 0], lines_2d[:, 1, 1]
+    a, b = y1 - y2, x2 - x1
+    nrm = np.sqrt(a * a + b * b)
+    return np.stack([a / nrm, b / nrm, (x1 * y2 - x2 * y1) / nrm], axis=1)
 
 
 def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:

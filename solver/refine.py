@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import camera_center, opk_from_rotation, so3_exp
+from .geometry import cross, opk_from_rotation, so3_exp
 from .types import Intrinsics
 
 
@@ -24,6 +24,7 @@ class RefineResult:
     iterations: int
     cost: float            #: ½ Σ r²
     n_residuals: int
+    H: np.ndarray | None = None  #: JᵀJ of the last linearisation (at or next to the result), (p, p)
 
 
 class Problem:
@@ -68,7 +69,7 @@ class Problem:
         r = self.a * u + self.b * v + self.c
         afx, bfy = self.a * K.fx, self.b * K.fy
         g = np.stack([afx * iz, bfy * iz, -(afx * xn + bfy * yn) * iz], axis=1)
-        cols = [np.cross(q, g), g]
+        cols = [cross(q, g), g]
         if estimate_focal:
             cols.append((self.a * xn + self.b * yn * (K.fy / K.fx))[:, None])
         J = np.concatenate(cols, axis=1)
@@ -83,7 +84,7 @@ class Problem:
             gv = np.stack([zero, K.fy * izp, -K.fy * yp * izp], axis=1)
             gp = np.stack([gu, gv], axis=1).reshape(-1, 3)
             qq = np.repeat(qp, 2, axis=0)
-            colsp = [np.cross(qq, gp), gp]
+            colsp = [cross(qq, gp), gp]
             if estimate_focal:
                 colsp.append(np.stack([xp, yp * (K.fy / K.fx)], axis=1).reshape(-1, 1))
             J = np.concatenate([J, np.concatenate(colsp, axis=1)], axis=0)
@@ -99,7 +100,7 @@ def _apply(R, t, K, delta, estimate_focal):
 
 
 def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estimate_focal: bool = False,
-           max_iterations: int = 50, tol: float = 1e-12) -> RefineResult:
+           max_iterations: int = 50, tol: float = 1e-10) -> RefineResult:
     """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start)."""
     lam = 1e-6
     r, J = prob.linearize(R, t, K, estimate_focal)
@@ -132,40 +133,42 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         rel = (cost - c2) / max(cost, 1e-300)
         R, t, K, cost = R2, t2, K2, c2
         lam = max(lam * 0.1, 1e-12)
-        small_step = float(np.max(np.abs(delta))) < 1e-12
-        if rel < tol or small_step or cost < 1e-24:
+        if rel < tol or float(np.max(np.abs(delta))) < 1e-12 or cost < 1e-24:
             break
         r, J = prob.linearize(R, t, K, estimate_focal)
-    return RefineResult(R, t, K, it, cost, prob.m)
+    return RefineResult(R, t, K, it, cost, prob.m, J.T @ J)
 
 
-def pose_std(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, estimate_focal: bool) -> dict:
-    """1-σ of the centre (m), of ω, φ, κ (deg) and of f (px) from (JᵀJ)⁻¹ · SSR / (m − p)."""
-    r, J = prob.linearize(R, t, K, estimate_focal)
-    p = J.shape[1]
-    dof = len(r) - p
+def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool) -> dict:
+    """1-σ of the centre (m), of ω, φ, κ (deg) and of f (px) from H⁻¹ · SSR / (m − p).
+
+    H (p, p) = JᵀJ at the solution, ssr = Σ r², m residuals.
+    """
+    p = H.shape[0]
+    dof = m - p
     nan3 = np.full(3, np.nan)
     if dof <= 0:
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
-    s2 = float(r @ r) / dof
+    s2 = ssr / dof
     try:
-        cov = s2 * np.linalg.inv(J.T @ J)
+        cov = s2 * np.linalg.inv(H)
+        if not np.all(np.isfinite(cov)) or np.any(np.diag(cov) < 0):
+            raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
-    # propagate to (C, ω, φ, κ) with a numerical Jacobian of the 6 pose parameters
-    eps = 1e-7
-    C0 = camera_center(R, t)
-    a0 = opk_from_rotation(R.T)
+    # propagate to (C, ω, φ, κ): C = −Rᵀt gives dC/dω = −Rᵀ[t]×, dC/dt = −Rᵀ (left increments);
+    # the angles by central differences of the rotation increment
     D = np.zeros((6, 6))
-    for k in range(6):
-        d = np.zeros(6)
+    tx = np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
+    D[:3, :3] = -R.T @ tx
+    D[:3, 3:] = -R.T
+    eps = 1e-6
+    for k in range(3):
+        d = np.zeros(3)
         d[k] = eps
-        R2 = so3_exp(d[:3]) @ R
-        t2 = t + d[3:]
-        da = opk_from_rotation(R2.T) - a0
+        da = opk_from_rotation((so3_exp(d) @ R).T) - opk_from_rotation((so3_exp(-d) @ R).T)
         da = (da + np.pi) % (2 * np.pi) - np.pi
-        D[:3, k] = (camera_center(R2, t2) - C0) / eps
-        D[3:, k] = da / eps
+        D[3:, k] = da / (2 * eps)
     cov6 = D @ cov[:6, :6] @ D.T
     sd = np.sqrt(np.maximum(np.diag(cov6), 0.0))
     return {"position_m": sd[:3], "angles_deg": np.degrees(sd[3:]),

@@ -115,7 +115,7 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         return None
     best_score, best = np.inf, None
     if prior is not None:
-        _, R0, t0, K0, _ = prior
+        R0, t0, K0 = prior[1:4]
         sc, inl = score_hypotheses(R0[None], t0[None], K0, D.lines_px, D.l3, thr)
         best_score, best = sc[0], (R0, t0, K0, inl[0])
     drawn = 0
@@ -158,4 +158,4 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         inl, pin = new_inl[0], new_pin
     if inl.sum() + pin.sum() < min_pairs:
         return None
-    return res.cost, R, t, Kb, inl, pin, total_it
+    return res.cost, R, t, Kb, inl, pin, total_it, res.H

@@ -43,8 +43,9 @@ class _Data:
         self.K_inv = np.linalg.inv(K.K)
         self.pnormals = point_normals(p2, self.K_inv)
         X = np.concatenate([l3.reshape(-1, 3), p3])
-        sv = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
-        self.planarity = float(sv[2] / sv[0]) if sv[0] > 0 else 0.0
+        Xc = X - X.mean(axis=0)
+        ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max
+        self.planarity = float(np.sqrt(max(ev[0], 0.0) / ev[2])) if ev[2] > 0 else 0.0
 
     def problem(self, line_mask=None, point_mask=None) -> Problem:
         lm = slice(None) if line_mask is None else line_mask
@@ -119,7 +120,7 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
         if prob.n_points and not _in_front(res.R, res.t, prob.Xp):
             continue
         if best is None or res.cost < best[0]:
-            best = (res.cost, res.R, res.t, res.K, label)
+            best = (res.cost, res.R, res.t, res.K, label, res.H)
     return best, total_it
 
 
@@ -191,18 +192,18 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     if robust and not fits:
         found = _robust.ransac(D, K, thr, estimate_focal, opts, rng, prior=best)
         if found is not None:
-            cost, R, t, Kr, line_in, point_in, it_r = found
-            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l")), None
+            cost, R, t, Kr, line_in, point_in, it_r, H = found
+            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), H), None
             iters += it_r
     if best is None:
         raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
                               "(check the pairs and the focal length)")
-    _, R, t, Kf, lab = best
-    return _result(D, R, t, Kf, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal, thr)
+    _, R, t, Kf, lab, H = best
+    return _result(D, R, t, Kf, H, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal)
 
 
 def _fits_all(D: _Data, best, thr) -> bool:
-    _, R, t, K, _ = best
+    _, R, t, K = best[:4]
     d = _pair_distances(D, R, t, K)
     ok = bool(np.all(pair_rms(d) <= thr))
     if D.m:
@@ -222,16 +223,16 @@ def _point_errors(D: _Data, R, t, K) -> np.ndarray:
     return np.linalg.norm(project_points(R, t, K, D.p3) - D.p2, axis=1)
 
 
-def _result(D: _Data, R, t, K, line_in, point_in, iters, label, estimate_focal, thr) -> PoseResult:
+def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
     d = _pair_distances(D, R, t, K)
     res = pair_rms(d)
     pe = _point_errors(D, R, t, K)
     sq = np.concatenate([(d[line_in] ** 2).ravel(), pe[point_in] ** 2])
     rms = float(np.sqrt(np.mean(sq))) if len(sq) else 0.0
-    prob = D.problem(line_in, point_in)
-    std = pose_std(prob, R, t, K, estimate_focal)
+    m = len(sq)
+    std = pose_std(R, t, H, float(np.sum(sq)), m, estimate_focal)
     J_ok = np.all(np.isfinite(std["position_m"]))
-    if not J_ok and prob.m > (7 if estimate_focal else 6):
+    if not J_ok and m > (7 if estimate_focal else 6):
         raise DegenerateConfigurationError(
             "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
             "(e.g. all lines in a plane through the camera, or too few independent directions)")

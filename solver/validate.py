@@ -71,16 +71,16 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
     scale = float(np.sqrt(np.mean(np.sum((X - X.mean(0)) ** 2, axis=1)))) or 1.0
     if len(points_3d) == 0:
         # all lines parallel
-        if np.linalg.svd(d, compute_uv=False)[1] < 1e-6:
+        if np.linalg.eigvalsh(d.T @ d)[1] < 1e-12 * len(d):
             raise DegenerateConfigurationError(f"degenerate configuration: all {len(d)} world lines are parallel")
         # all lines through one point: least-squares point closest to every line
-        A = np.zeros((3, 3))
-        b = np.zeros(3)
-        for di, pi in zip(d, lines_3d[:, 0]):
-            Pm = np.eye(3) - np.outer(di, di)
-            A += Pm
-            b += Pm @ pi
-        p = np.linalg.lstsq(A, b, rcond=None)[0]
+        p0 = lines_3d[:, 0]
+        A = len(d) * np.eye(3) - d.T @ d                      # Σ (I − d dᵀ)
+        b = p0.sum(axis=0) - d.T @ np.sum(d * p0, axis=1)     # Σ (I − d dᵀ) p
+        try:
+            p = np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            p = np.linalg.lstsq(A, b, rcond=None)[0]
         v = lines_3d[:, 0] - p
         dist = np.linalg.norm(v - (v * d).sum(1, keepdims=True) * d, axis=1)
         if np.max(dist) < 1e-6 * scale:
@@ -89,7 +89,8 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
         # all image lines identical (every 3D line in one plane through the camera centre)
         if len(lines_px) >= 2:
             l0 = lines_px[0]
-            same = np.all(np.abs(np.cross(lines_px, l0)) < 1e-6 * np.maximum(1.0, np.abs(lines_px[:, 2:3])))
+            dev = lines_px - np.sign(lines_px @ l0)[:, None] * l0
+            same = np.all(np.abs(dev[:, :2]) < 1e-6) and np.all(np.abs(dev[:, 2]) < 1e-3)
             if same:
                 raise DegenerateConfigurationError(
                     "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
