@@ -1,15 +1,16 @@
 """Sub-pixel edge snapping for drawn 2D segments (pure NumPy; no bpy import).
 
 Conventions (the project's, see DEVELOPERS.md): pixel coordinates have their origin at the top-left corner of
-the image, x right, y down; the centre of the top-left pixel is (0.5, 0.5). Grayscale arrays handled here are
-``(H, W)`` float arrays whose row 0 is the TOP row of the image (Blender stores ``Image.pixels`` bottom row
-first; :func:`image_gray` flips it once and caches the result).
+the image, x right, y down; the centre of the top-left pixel is (0.5, 0.5). Image arrays handled here are
+``(H, W)`` gray or ``(H, W, C)`` colour float arrays whose row 0 is the TOP row of the image (Blender stores
+``Image.pixels`` bottom row first; :func:`image_array` flips it once and caches the result).
 
 Method (:func:`refine_segment`): in a band around the drawn segment the image is smoothed (Gaussian, σ≈1 px)
-and differentiated; edge pixels are the local maxima of the gradient magnitude along the dominant gradient axis,
-located to sub-pixel precision by a parabola through the three magnitudes (Devernay's variant of Canny's
-non-maximum suppression). Only edge points whose gradient is nearly perpendicular to the segment count. The
-strongest straight edge is chosen by a deterministic RANSAC weighted by gradient magnitude, then refined by an
+and differentiated (colour: the channels' structure tensor); edge pixels are the local maxima of the gradient
+magnitude along the dominant gradient axis, located to sub-pixel precision by a parabola through the three
+magnitudes (Devernay's variant of Canny's non-maximum suppression). Only edge points whose gradient is nearly
+perpendicular to the segment count. The strongest straight edge is chosen by a deterministic RANSAC scored by
+the strongest inlier per 1-px bin along the segment (continuity beats a few strong bits), then refined by an
 iteratively re-weighted (Tukey) total-least-squares line fit. The drawn endpoints are projected onto that line,
 so the user's extent is kept. If there is no clear edge (too few edge points, not covering enough of the segment,
 too large a jump or turn) the segment is returned as drawn, with the reason.
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ("SnapResult", "clear_cache", "gray_from_rgba", "image_gray", "refine_segment", "snap_on_image")
+__all__ = ("SnapResult", "array_from_pixels", "clear_cache", "image_array", "refine_segment", "snap_on_image")
 
 
 @dataclass(frozen=True)
@@ -67,35 +68,46 @@ def _smooth(a: np.ndarray, sigma: float) -> np.ndarray:
     return out2
 
 
-def _edge_points(gray: np.ndarray, x0: int, y0: int, x1: int, y1: int, sigma: float):
-    """Sub-pixel edge points in the crop [y0:y1, x0:x1] of ``gray``.
+def _edge_points(img: np.ndarray, x0: int, y0: int, x1: int, y1: int, sigma: float):
+    """Sub-pixel edge points in the crop [y0:y1, x0:x1] of ``img`` ((H, W) gray or (H, W, C) colour).
 
-    Returns (pts (M,2) pixel coords, grad (M,2) gradient (d/dx, d/dy), mag (M,)).
+    Colour edges use the structure tensor of the channels (Di Zenzo): strength sqrt(largest eigenvalue),
+    direction its eigenvector — an edge between two colours of equal brightness is still an edge.
+    Returns (pts (M,2) pixel coords, normal (M,2) unit gradient direction (sign arbitrary), mag (M,)).
     """
     pad = max(2, int(np.ceil(3.0 * sigma)) + 2)
-    h, w = gray.shape
+    h, w = img.shape[:2]
     cx0, cy0 = max(0, x0 - pad), max(0, y0 - pad)
     cx1, cy1 = min(w, x1 + pad), min(h, y1 + pad)
-    crop = np.asarray(gray[cy0:cy1, cx0:cx1], dtype=np.float64)
+    crop = np.asarray(img[cy0:cy1, cx0:cx1], dtype=np.float64)
+    empty = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
     if crop.shape[0] < 5 or crop.shape[1] < 5:
-        empty = np.zeros((0, 2))
-        return empty, empty, np.zeros(0)
-    s = _smooth(crop, sigma) if sigma > 0 else crop
-    gy, gx = np.gradient(s)
-    mag = np.hypot(gx, gy)
+        return empty
+    if crop.ndim == 2:
+        crop = crop[..., None]
+    jxx = np.zeros(crop.shape[:2])
+    jxy = np.zeros(crop.shape[:2])
+    jyy = np.zeros(crop.shape[:2])
+    for ch in range(crop.shape[2]):
+        s = _smooth(crop[..., ch], sigma) if sigma > 0 else crop[..., ch]
+        gy, gx = np.gradient(s)
+        jxx += gx * gx
+        jxy += gx * gy
+        jyy += gy * gy
+    root = np.sqrt((jxx - jyy) ** 2 + 4.0 * jxy ** 2)
+    mag = np.sqrt(np.maximum(0.5 * (jxx + jyy + root), 0.0))
+    theta = 0.5 * np.arctan2(2.0 * jxy, jxx - jyy)
+    ex, ey = np.cos(theta), np.sin(theta)
     # interior only (need neighbours on both sides)
     m = mag[1:-1, 1:-1]
-    gxi, gyi = gx[1:-1, 1:-1], gy[1:-1, 1:-1]
-    horiz = np.abs(gxi) >= np.abs(gyi)
-    left, right = mag[1:-1, :-2], mag[1:-1, 2:]
-    up, down = mag[:-2, 1:-1], mag[2:, 1:-1]
-    a = np.where(horiz, left, up)
-    c = np.where(horiz, right, down)
+    exi, eyi = ex[1:-1, 1:-1], ey[1:-1, 1:-1]
+    horiz = np.abs(exi) >= np.abs(eyi)
+    a = np.where(horiz, mag[1:-1, :-2], mag[:-2, 1:-1])
+    c = np.where(horiz, mag[1:-1, 2:], mag[2:, 1:-1])
     is_max = (m > a) & (m >= c) & (m > 0)
     rr, cc = np.nonzero(is_max)
     if rr.size == 0:
-        empty = np.zeros((0, 2))
-        return empty, empty, np.zeros(0)
+        return empty
     av, bv, cv = a[rr, cc], m[rr, cc], c[rr, cc]
     den = av - 2.0 * bv + cv
     delta = np.where(den < 0, 0.5 * (av - cv) / np.where(den < 0, den, -1.0), 0.0)
@@ -105,8 +117,8 @@ def _edge_points(gray: np.ndarray, x0: int, y0: int, x1: int, y1: int, sigma: fl
     px = cc + 1 + cx0 + 0.5 + np.where(hz, delta, 0.0)
     py = rr + 1 + cy0 + 0.5 + np.where(hz, 0.0, delta)
     pts = np.stack([px, py], axis=1)
-    grad = np.stack([gxi[rr, cc], gyi[rr, cc]], axis=1)
-    return pts, grad, bv
+    normal = np.stack([exi[rr, cc], eyi[rr, cc]], axis=1)
+    return pts, normal, bv
 
 
 def _tls_line(pts: np.ndarray, w: np.ndarray):
@@ -119,21 +131,22 @@ def _tls_line(pts: np.ndarray, w: np.ndarray):
     return c, evecs[:, 1]
 
 
-def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
+def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
                    min_contrast: float = 0.04, max_angle_deg: float = 12.0,
                    min_coverage: float = 0.5) -> SnapResult:
     """Snap a drawn segment to the strongest straight intensity edge nearby.
 
-    gray: (H, W) float image, row 0 = top, values ~0..1. p1, p2: (2,) drawn endpoints in pixels.
+    image: (H, W) gray or (H, W, C) colour float array, row 0 = top, values ~0..1.
+    p1, p2: (2,) drawn endpoints in pixels.
     search_px: how far (perpendicular) from the drawn segment an edge may be. min_contrast: smallest
     intensity step (0..1) treated as an edge. max_angle_deg: largest turn allowed. min_coverage: fraction of
     the segment's length that must be supported by edge points.
     """
-    gray = np.asarray(gray)
+    gray = np.asarray(image)
     p1 = np.asarray(p1, dtype=np.float64).reshape(2)
     p2 = np.asarray(p2, dtype=np.float64).reshape(2)
-    if gray.ndim != 2:
-        raise ValueError(f"gray must be a (H, W) array, got shape {gray.shape}")
+    if gray.ndim not in (2, 3) or gray.shape[0] < 1 or gray.shape[1] < 1:
+        raise ValueError(f"image must be a (H, W) or (H, W, C) array, got shape {gray.shape}")
     v = p2 - p1
     length = float(np.hypot(*v))
 
@@ -144,7 +157,7 @@ def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: f
         return keep("segment shorter than 6 px")
     d = v / length
     n = np.array([-d[1], d[0]])
-    h, w = gray.shape
+    h, w = gray.shape[:2]
     m = search_px + 2.0
     x0 = int(np.floor(min(p1[0], p2[0]) - m))
     x1 = int(np.ceil(max(p1[0], p2[0]) + m))
@@ -152,34 +165,31 @@ def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: f
     y1 = int(np.ceil(max(p1[1], p2[1]) + m))
     if x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
         return keep("segment outside the image")
-    pts, grad, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
+    pts, normal, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
     # the peak gradient of a step c blurred by sigma is c / (sqrt(2 pi) sigma)
     thresh = min_contrast / (np.sqrt(2.0 * np.pi) * max(sigma, 0.5))
     if len(pts):
         rel = pts - p1
         t = rel @ d
         s = rel @ n
-        g_n = grad @ n
-        cos_ok = np.abs(g_n) >= np.cos(np.radians(max_angle_deg + 10.0)) * mag
+        cos_ok = np.abs(normal @ n) >= np.cos(np.radians(max_angle_deg + 10.0))
         sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
-        pts, mag, t, g_n = pts[sel], mag[sel], t[sel], g_n[sel]
-    if len(pts) < 5:
-        return keep("no clear edge near the segment")
-    # polarity: keep the sign carrying the larger total gradient
-    pos = g_n > 0
-    if mag[pos].sum() < mag[~pos].sum():
-        pos = ~pos
-    pts, mag, t = pts[pos], mag[pos], t[pos]
+        pts, mag, t = pts[sel], mag[sel], t[sel]
     if len(pts) < 5:
         return keep("no clear edge near the segment")
 
-    # RANSAC (deterministic) for the strongest straight edge, scored by gradient magnitude of inliers
+    # RANSAC (deterministic) for the strongest straight edge. Score: per 1-px bin along the segment, the
+    # strongest inlier edge point — a line continuous over the whole segment beats a few strong bits
+    # (e.g. the staggered joints of a brick texture).
+    nb = max(1, int(np.ceil(length)))
+    tbin = np.clip(np.floor(t).astype(int), 0, nb - 1)
     rng = np.random.default_rng(12345)
     inl_tol = 0.75
     best_score, best = -1.0, None
     k = len(pts)
-    n_hyp = min(200, k * (k - 1) // 2)
+    n_hyp = min(300, k * (k - 1) // 2)
     ii = rng.integers(0, k, size=(n_hyp, 2))
+    binmax = np.zeros(nb)
     for a, b in ii:
         if a == b:
             continue
@@ -192,7 +202,10 @@ def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: f
             continue
         nn = np.array([-dd[1], dd[0]])
         r = np.abs((pts - pts[a]) @ nn)
-        score = mag[r <= inl_tol].sum()
+        inl = r <= inl_tol
+        binmax[:] = 0.0
+        np.maximum.at(binmax, tbin[inl], mag[inl])
+        score = binmax.sum()
         if score > best_score:
             best_score, best = score, (pts[a].copy(), dd)
     if best is None:
@@ -221,9 +234,7 @@ def refine_segment(gray: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: f
     inl = np.abs(r) <= inl_tol
     n_in = int(inl.sum())
     # coverage of the segment by inlier edge points, in 1-px bins along the drawn segment
-    nb = max(1, int(np.ceil(length)))
-    tb = np.clip(np.floor(t[inl]).astype(int), 0, nb - 1)
-    coverage = np.unique(tb).size / nb
+    coverage = np.unique(tbin[inl]).size / nb
     if n_in < 5 or coverage < min_coverage:
         return keep(f"edge covers only {coverage:.0%} of the segment")
     if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
@@ -244,14 +255,12 @@ _CACHE: dict = {}
 _CACHE_MAX = 4
 
 
-def gray_from_rgba(pixels: np.ndarray, width: int, height: int, channels: int = 4) -> np.ndarray:
-    """Blender-ordered flat pixels (bottom row first) -> (H, W) float32 luminance, row 0 = top."""
+def array_from_pixels(pixels: np.ndarray, width: int, height: int, channels: int = 4) -> np.ndarray:
+    """Blender-ordered flat pixels (bottom row first) -> (H, W, 3) float32 RGB (or (H, W) for 1-2 channels),
+    row 0 = top."""
     a = np.asarray(pixels, dtype=np.float32).reshape(height, width, channels)[::-1]
-    if channels >= 3:
-        g = 0.2126 * a[..., 0] + 0.7152 * a[..., 1] + 0.0722 * a[..., 2]
-    else:
-        g = a[..., 0]
-    return np.ascontiguousarray(g, dtype=np.float32)
+    a = a[..., :3] if channels >= 3 else a[..., 0]
+    return np.ascontiguousarray(a, dtype=np.float32)
 
 
 def _image_key(image):
@@ -259,8 +268,8 @@ def _image_key(image):
             bool(getattr(image, "is_dirty", False)))
 
 
-def image_gray(image) -> np.ndarray:
-    """(H, W) float32 grayscale of a bpy Image (row 0 = top), read once and cached per image state."""
+def image_array(image) -> np.ndarray:
+    """(H, W, 3) float32 RGB of a bpy Image (row 0 = top), read once and cached per image state."""
     key = _image_key(image)
     g = _CACHE.get(key)
     if g is not None:
@@ -271,7 +280,7 @@ def image_gray(image) -> np.ndarray:
     ch = int(image.channels)
     buf = np.empty(width * height * ch, dtype=np.float32)
     image.pixels.foreach_get(buf)
-    g = gray_from_rgba(buf, width, height, ch)
+    g = array_from_pixels(buf, width, height, ch)
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = g
@@ -284,4 +293,4 @@ def clear_cache() -> None:
 
 def snap_on_image(image, p1, p2, **kw) -> SnapResult:
     """:func:`refine_segment` on a bpy Image (pixels read once, cached)."""
-    return refine_segment(image_gray(image), p1, p2, **kw)
+    return refine_segment(image_array(image), p1, p2, **kw)

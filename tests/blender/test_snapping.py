@@ -152,18 +152,137 @@ def test_short_or_outside_segment_unchanged():
     assert not snapping.refine_segment(img, (10, 10), (12, 11)).snapped
     assert not snapping.refine_segment(img, (-50, -50), (-20, -60)).snapped
     with pytest.raises(ValueError):
-        snapping.refine_segment(np.zeros((4, 4, 3)), (0, 0), (3, 3))
+        snapping.refine_segment(np.zeros(16), (0, 0), (3, 3))
 
 
-def test_gray_from_blender_pixels_flips_rows():
+def test_blender_pixels_rows_are_flipped():
     w, h = 6, 4
     top_first = np.zeros((h, w, 4), np.float32)
-    top_first[0, :, :3] = 1.0        # the top row is white
+    top_first[0, :, :3] = (1.0, 0.5, 0.25)        # the top row is coloured
     top_first[..., 3] = 1.0
-    blender_order = top_first[::-1].ravel()   # Blender stores the bottom row first
-    g = snapping.gray_from_rgba(blender_order, w, h, 4)
-    assert g.shape == (h, w)
-    assert np.allclose(g[0], 1.0) and np.allclose(g[1:], 0.0)
+    blender_order = top_first[::-1].ravel()       # Blender stores the bottom row first
+    a = snapping.array_from_pixels(blender_order, w, h, 4)
+    assert a.shape == (h, w, 3)
+    assert np.allclose(a[0], (1.0, 0.5, 0.25)) and np.allclose(a[1:], 0.0)
+
+
+def test_colour_edge_of_equal_brightness():
+    # red | green of (nearly) the same luminance: no gray edge, but a colour edge at x = 50.4
+    w = h = 100
+    x = np.arange(w) + 0.5
+    left = np.clip(50.4 - (x - 0.5), 0.0, 1.0)          # area coverage of the left colour per pixel
+    red, green = np.array([0.7152, 0.0, 0.0]), np.array([0.0, 0.2126, 0.0])
+    row = left[:, None] * red + (1 - left[:, None]) * green
+    img = np.tile(row, (h, 1, 1))
+    r = snapping.refine_segment(img, (53.0, 10.0), (48.0, 90.0))
+    assert r.snapped, r.reason
+    assert abs(r.p1[0] - 50.4) < 0.1 and abs(r.p2[0] - 50.4) < 0.1
+
+
+def _render_cube(bpy, path, w=480, h=360):
+    """Cycles render (16 spp, emission colours, default 1.5 px Blackman-Harris filter) of a rotated cube;
+    returns the visible edges projected through the camera: list of (2, 2) pixel arrays."""
+    from mathutils import Vector
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.engine = 'CYCLES'
+    sc.cycles.device = 'CPU'
+    sc.cycles.samples = 16
+    sc.cycles.use_denoising = False
+    sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = w, h, 100
+    sc.view_settings.view_transform = 'Standard'
+    world = bpy.data.worlds.new("W")
+    sc.world = world
+    if bpy.app.version < (5, 0, 0):
+        world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs[0].default_value = (0.5, 0.55, 0.6, 1)
+    me = bpy.data.meshes.new("cube")
+    v = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    me.from_pydata(v, [], faces)
+    me.update()
+    ob = bpy.data.objects.new("cube", me)
+    sc.collection.objects.link(ob)
+    ob.rotation_euler = (0.3, 0.2, 0.7)
+    ob.location = (0.1, -0.2, 0.0)
+    cols = [(0.9, 0.2, 0.1), (0.1, 0.7, 0.2), (0.15, 0.25, 0.9), (0.9, 0.8, 0.1), (0.8, 0.2, 0.8), (0.1, 0.8, 0.8)]
+    for i, c in enumerate(cols):
+        m = bpy.data.materials.new(f"m{i}")
+        if bpy.app.version < (5, 0, 0):
+            m.use_nodes = True
+        nt = m.node_tree
+        nt.nodes.clear()
+        e = nt.nodes.new("ShaderNodeEmission")
+        o = nt.nodes.new("ShaderNodeOutputMaterial")
+        e.inputs[0].default_value = (*c, 1)
+        nt.links.new(e.outputs[0], o.inputs[0])
+        me.materials.append(m)
+    for i, poly in enumerate(me.polygons):
+        poly.material_index = i
+    cam_d = bpy.data.cameras.new("cam")
+    cam_d.lens, cam_d.sensor_width, cam_d.sensor_fit = 35.0, 36.0, 'HORIZONTAL'
+    cam = bpy.data.objects.new("cam", cam_d)
+    sc.collection.objects.link(cam)
+    sc.camera = cam
+    cam.location = (4.5, -4.0, 3.0)
+    cam.rotation_euler = (Vector((0, 0, 0)) - cam.location).to_track_quat('-Z', 'Y').to_euler()
+    bpy.context.view_layer.update()
+    sc.render.filepath = path
+    sc.render.image_settings.file_format = 'PNG'
+    bpy.ops.render.render(write_still=True)
+
+    f = cam_d.lens / cam_d.sensor_width * w
+    m_wc = np.array(cam.matrix_world.inverted())
+    flip = np.diag([1.0, -1.0, -1.0])              # Blender camera (-Z forward, Y up) -> CV (z forward, y down)
+    R, t = flip @ m_wc[:3, :3], flip @ m_wc[:3, 3]
+    P = np.array([ob.matrix_world @ Vector(x) for x in v])
+    C = -R.T @ t
+    edges = {}
+    for fi, fc in enumerate(faces):
+        nrm = np.array(ob.matrix_world.to_3x3() @ me.polygons[fi].normal)
+        visible = nrm @ (C - P[list(fc)].mean(0)) > 0
+        for k in range(4):
+            edges.setdefault(tuple(sorted((fc[k], fc[(k + 1) % 4]))), []).append(visible)
+
+    def proj(X):
+        Xc = X @ R.T + t
+        return np.stack([f * Xc[:, 0] / Xc[:, 2] + w / 2, f * Xc[:, 1] / Xc[:, 2] + h / 2], 1)
+
+    return [proj(P[[a, b]]) for (a, b), vis in edges.items() if any(vis)]
+
+
+def test_snap_accuracy_on_cycles_render(tmp_path):
+    bpy = pytest.importorskip("bpy")
+    path = str(tmp_path / "cube.png")
+    segs = _render_cube(bpy, path)
+    assert len(segs) >= 6
+    im = bpy.data.images.load(path)
+    try:
+        snapping.clear_cache()
+        img = snapping.image_array(im)
+        rng = np.random.default_rng(3)
+        errs, n_snapped, n_total = [], 0, 0
+        for a, b in segs:
+            d = (b - a) / np.hypot(*(b - a))
+            n = np.array([-d[1], d[0]])
+            for _ in range(20):
+                e = rng.uniform(-4.0, 4.0, 2)
+                r = snapping.refine_segment(img, a + 0.15 * (b - a) + e[0] * n, a + 0.85 * (b - a) + e[1] * n)
+                n_total += 1
+                if r.snapped:
+                    n_snapped += 1
+                    errs += [(p - a) @ n for p in (r.p1, r.p2, 0.5 * (r.p1 + r.p2))]
+        errs = np.array(errs)
+        rms = float(np.sqrt(np.mean(errs ** 2)))
+        print(f"\nsnapping on a Cycles render: {n_snapped}/{n_total} segments drawn up to 4 px off snapped, "
+              f"RMS distance from the true edge {rms:.3f} px, max {np.abs(errs).max():.3f} px")
+        assert n_snapped >= 0.9 * n_total
+        assert rms <= 0.3
+    finally:
+        bpy.data.images.remove(im)
+        snapping.clear_cache()
+        bpy.ops.wm.read_homefile(use_empty=True)
 
 
 def test_bpy_image_wrapper_orientation():
@@ -176,10 +295,10 @@ def test_bpy_image_wrapper_orientation():
     try:
         im.pixels.foreach_set(rgba[::-1].ravel())
         snapping.clear_cache()
-        g = snapping.image_gray(im)
-        assert g.shape == (h, w)
-        assert np.allclose(g, img, atol=1e-4)
-        assert snapping.image_gray(im) is g           # cached
+        a = snapping.image_array(im)
+        assert a.shape == (h, w, 3)
+        assert np.allclose(a[..., 1], img, atol=1e-4)
+        assert snapping.image_array(im) is a           # cached
         r = snapping.snap_on_image(im, (20.0, 33.0), (140.0, 28.0))
         assert r.snapped, r.reason
         assert abs(r.p1[1] - 30.4) < 0.15 and abs(r.p2[1] - 30.4) < 0.15
