@@ -116,8 +116,8 @@ def enabled_pair_count(photo):
 
 def live_solve(scene, photo):
     """Solve the photo again (live mode). Returns an error text or "" (errors never raise: the user is dragging)."""
-    from .. import headless
     from ...solver import SolverError
+    from .. import headless
 
     if enabled_pair_count(photo) < LIVE_MIN_PAIRS:
         return f"live solve needs {LIVE_MIN_PAIRS} enabled pairs"
@@ -162,7 +162,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
 
     bl_idname = "linepose.draw_lines"
     bl_label = "Draw Lines"
-    bl_options = {'REGISTER'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER'}
 
     @classmethod
     def poll(cls, context):
@@ -381,7 +381,7 @@ class LINEPOSE_OT_delete_line_2d(bpy.types.Operator):
 
     bl_idname = "linepose.delete_line_2d"
     bl_label = "Delete 2D Line"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
@@ -413,7 +413,7 @@ class LINEPOSE_OT_snap_line_2d(bpy.types.Operator):
 
     bl_idname = "linepose.snap_line_2d"
     bl_label = "Snap Line to Edge"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):

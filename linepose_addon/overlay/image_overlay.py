@@ -11,9 +11,9 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ..properties import active_photo
 from ...solver import Intrinsics
 from ...solver.geometry import project_points
+from ..properties import active_photo
 from . import common, timing
 
 _shader = {}
@@ -133,7 +133,7 @@ def _draw(context):
     gpu.state.blend_set('ALPHA')
 
     # reprojected 3D lines first (under the drawn ones)
-    for i, uv, res, inlier, enabled in reprojections(photo):
+    for _i, uv, res, inlier, enabled in reprojections(photo):
         a = to_reg(region, size, *uv[0])
         b = to_reg(region, size, *uv[1])
         col = common.REPROJECTED if inlier else common.OUTLIER
