@@ -1,0 +1,188 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The whole LinePose pipeline, headless: line pairs -> camera -> projection -> bake -> PNG + .blend.
+
+Under Blender::
+
+    blender --background SCENE.blend --python examples/texture_from_photo.py -- \\
+        --object Building --photo P.jpg --pairs P.json [--photo P2.jpg --pairs P2.json ...] \\
+        --bake-size 2048 --out-image TEXTURE.png --save OUT.blend
+
+With the ``bpy`` wheel (Python 3.11)::
+
+    python examples/texture_from_photo.py --blend SCENE.blend --object Building --photo P.jpg --pairs P.json \\
+        --bake-size 2048 --out-image TEXTURE.png --save OUT.blend
+
+Without ``--photo``/``--pairs`` it runs on the shipped sample (examples/sample/, both photos). Each photo is
+solved from its pairs (the pairs file's intrinsics are used when present), gets its camera, and all photos are
+baked together into the object's existing UV map (``--uv-map``, or Smart UV Project with ``--smart-uv`` when
+it has none); the object's world transform is honoured. The saved .blend holds the photos, their cameras and
+the object showing the baked texture (``--keep-projection``: the live projection material instead).
+
+The add-on is used through its installed extension (``bl_ext.user_default.linepose``): if it is not enabled,
+the zip is built from this repository with tools/build_extension.py (or ``--addon-zip`` is used) and
+installed with ``bpy.ops.extensions.package_install_files``. With the wheel, Blender's user folders are put in
+a temporary directory first, so your Blender preferences are not touched. Bad input: one line on stderr, exit
+status 2.
+"""
+
+import argparse
+import importlib
+import os
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+SAMPLE = os.path.join(HERE, "sample")
+ADDON = "bl_ext.user_default.linepose"
+
+
+def _in_blender() -> bool:
+    return "bpy" in sys.modules and bool(getattr(sys.modules["bpy"].app, "binary_path", ""))
+
+
+def _args(argv):
+    if "--" in argv:
+        argv = argv[argv.index("--") + 1:]
+    elif _in_blender():
+        argv = []
+    else:
+        argv = argv[1:]
+    p = argparse.ArgumentParser(prog="texture_from_photo.py",
+                                description="Solve photos from line pairs and bake them into a mesh's texture.")
+    p.add_argument("--blend", help="scene to open (default under Blender: the file it was started with; "
+                                   "with the wheel: the sample's building.blend)")
+    p.add_argument("--object", default="Building", help="mesh object to texture (default: Building)")
+    p.add_argument("--photo", action="append", default=[], help="photo file (repeat for several photos)")
+    p.add_argument("--pairs", action="append", default=[], help="linepose-pairs/1 file, one per --photo")
+    p.add_argument("--bake-size", type=int, default=2048)
+    p.add_argument("--margin", type=int, default=16)
+    p.add_argument("--uv-map", default=None)
+    p.add_argument("--smart-uv", action="store_true", help="make a UV map when the mesh has none")
+    p.add_argument("--fill", default="0.5,0.5,0.5", help="sRGB fill colour of texels no photo sees, r,g,b")
+    p.add_argument("--out-image", default=None, help="baked texture PNG (default: <save>_texture.png)")
+    p.add_argument("--mask", default=None, help="also save the coverage mask PNG here")
+    p.add_argument("--save", default=None, help="output .blend (default: ./textured.blend)")
+    p.add_argument("--keep-projection", action="store_true",
+                   help="leave the live projection material on the object instead of the baked texture")
+    p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
+    a = p.parse_args(argv)
+    if not a.photo and not a.pairs:
+        a.photo = [os.path.join(SAMPLE, "photo.jpg"), os.path.join(SAMPLE, "photo2.jpg")]
+        a.pairs = [os.path.join(SAMPLE, "photo_pairs.json"), os.path.join(SAMPLE, "photo2_pairs.json")]
+    if len(a.photo) != len(a.pairs):
+        p.error(f"give one --pairs per --photo (got {len(a.photo)} photos, {len(a.pairs)} pairs files)")
+    try:
+        a.fill = tuple(float(v) for v in a.fill.split(",")) + (1.0,)
+        assert len(a.fill) == 4
+    except (ValueError, AssertionError):
+        p.error(f"--fill must be r,g,b, got {a.fill!r}")
+    a.save = os.path.abspath(a.save or "textured.blend")
+    a.out_image = os.path.abspath(a.out_image or os.path.splitext(a.save)[0] + "_texture.png")
+    return a
+
+
+def _isolated_user_dirs():
+    """Point the bpy wheel's user folders at a temporary directory (before bpy is imported)."""
+    user = tempfile.mkdtemp(prefix="linepose-user-")
+    os.environ["BLENDER_USER_RESOURCES"] = user
+    for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                     ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
+        os.environ[var] = os.path.join(user, sub)
+
+
+def _addon(zip_path=None):
+    import bpy
+
+    if ADDON not in bpy.context.preferences.addons:
+        if zip_path is None:
+            sys.path.insert(0, os.path.join(ROOT, "tools"))
+            try:
+                import build_extension
+            finally:
+                sys.path.pop(0)
+            zip_path = build_extension.build(ROOT, tempfile.mkdtemp(prefix="linepose-dist-"))
+        res = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
+                                                       enable_on_install=True)
+        if res != {'FINISHED'} or ADDON not in bpy.context.preferences.addons:
+            raise RuntimeError(f"could not install the LinePose extension from {zip_path}")
+    return importlib.import_module(ADDON)
+
+
+def fail(msg):
+    print(f"texture_from_photo: error: {msg}", file=sys.stderr, flush=True)
+    sys.exit(2)
+
+
+def main(argv):
+    if not _in_blender():
+        _isolated_user_dirs()
+    a = _args(argv)
+    import bpy
+
+    for f in a.photo + a.pairs + ([a.blend] if a.blend else []):
+        if not os.path.isfile(f):
+            fail(f"file not found: {f}")
+    for f in (a.save, a.out_image) + ((a.mask,) if a.mask else ()):
+        d = os.path.dirname(os.path.abspath(f))
+        if not os.path.isdir(d):
+            fail(f"output folder does not exist: {d}")
+
+    _addon(a.addon_zip)
+    headless = importlib.import_module(ADDON + ".linepose_addon.headless")
+    projection = importlib.import_module(ADDON + ".linepose_addon.projection")
+    bake = importlib.import_module(ADDON + ".linepose_addon.bake")
+    props = importlib.import_module(ADDON + ".linepose_addon.properties")
+    solver = importlib.import_module(ADDON + ".solver")
+    user_errors = (props.LinePoseError, solver.SolverError)
+
+    blend = a.blend or (None if _in_blender() else os.path.join(SAMPLE, "building.blend"))
+    if blend:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend))
+    scene = bpy.context.scene
+    obj = bpy.data.objects.get(a.object)
+    if obj is None or obj.type != 'MESH':
+        have = ", ".join(o.name for o in bpy.data.objects if o.type == 'MESH') or "none"
+        fail(f"no mesh object '{a.object}' in the scene (meshes: {have})")
+
+    t0 = time.perf_counter()
+    views = []
+    try:
+        for photo_path, pairs_path in zip(a.photo, a.pairs):
+            photo = headless.add_photo(scene, os.path.abspath(photo_path))
+            headless.import_pairs(scene, photo, os.path.abspath(pairs_path))
+            res = headless.solve_photo(scene, photo)
+            headless.create_or_update_camera(scene, photo)
+            n_in = int(res.inliers.sum())
+            print(f"{photo.name}: solved from {len(res.inliers)} pairs, RMS {res.rms_px:.3f} px, "
+                  f"{n_in} inliers, camera '{photo.camera.name}' at "
+                  f"({', '.join(f'{v:.3f}' for v in res.camera_center)})", flush=True)
+            views.append(projection.view_from_photo(photo))
+        scene.camera = views[0].camera
+        bpy.context.view_layer.update()
+        opt = bake.BakeOptions(size=a.bake_size, margin=a.margin, fill_color=a.fill, uv_map=a.uv_map,
+                               smart_uv=a.smart_uv, mask_path=a.mask)
+        result = bake.bake_photos(scene, obj, views, a.out_image, opt,
+                                  progress=lambda f, m: print(f"  bake {int(100 * f):3d} % {m}", flush=True))
+        if a.keep_projection:
+            projection.project_photos(scene, obj, views, fill_color=a.fill)
+        else:
+            bake.textured_material(obj, result.image, result.uv_map)
+    except user_errors as exc:
+        fail(str(exc))
+    print(f"baked {len(views)} photo(s) into '{obj.name}' ({result.uv_map}, {a.bake_size}x{a.bake_size}): "
+          f"{100 * result.coverage:.1f} % of the texels covered, bake {result.seconds:.1f} s, "
+          f"total {time.perf_counter() - t0:.1f} s", flush=True)
+    print(f"texture: {a.out_image}", flush=True)
+    if a.mask:
+        print(f"mask: {a.mask}", flush=True)
+    bpy.ops.wm.save_as_mainfile(filepath=a.save, relative_remap=True)
+    print(f"saved: {a.save}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    code = main(sys.argv)
+    if code:
+        sys.exit(code)
