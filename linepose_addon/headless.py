@@ -18,12 +18,13 @@ import numpy as np
 from ..solver import SolverError, solve_pose
 from . import exif
 from .camera import create_or_update_camera
-from .properties import LinePoseError, PhotoError, image_size, new_uid, photo_intrinsics
+from .properties import LinePoseError, PhotoError, active_photo, image_size, new_uid, photo_intrinsics
 
 __all__ = [
     "LinePoseError",
     "PhotoError",
     "SolverError",
+    "active_photo",
     "add_lines_3d_from_edit_mesh",
     "add_photo",
     "apply_exif",
@@ -435,17 +436,20 @@ def _check_size_file(img_path: str, pf) -> tuple[int, int]:
 
 
 def export_pairs(photo, path: str) -> int:
-    """Write the photo's enabled pairs as ``linepose-pairs/1`` (with the image path and the intrinsics);
-    returns the number of pairs written."""
+    """Write the photo's enabled pairs as ``linepose-pairs/1`` (with the image path, relative to the JSON file's
+    folder when possible, and the intrinsics); returns the number of pairs written."""
     from ..solver.pairs_json import PairsFile, dump_pairs
 
     idx, L2, L3 = enabled_pairs(photo)
     w, h = image_size(photo)
     K = photo_intrinsics(photo)
     img = photo.image
-    image_path = bpy.path.abspath(img.filepath) if img.filepath else None
-    if image_path:
-        image_path = os.path.normpath(image_path)
+    image_path = os.path.normpath(bpy.path.abspath(img.filepath)) if img.filepath else None
+    if image_path:  # relative to the JSON file when possible, so the pair of files can be moved together
+        try:
+            image_path = os.path.relpath(image_path, os.path.dirname(os.path.abspath(path)))
+        except ValueError:  # another drive (Windows)
+            pass
     pf = PairsFile(width=w, height=h, image_path=image_path, intrinsics=K, lines_2d=L2, lines_3d=L3,
                    points_2d=np.zeros((0, 2)), points_3d=np.zeros((0, 3)))
     dump_pairs(path, pf)

@@ -6,7 +6,8 @@ import sys
 import zipfile
 
 import bpy
-from conftest import ADDON_MODULE
+
+ADDON_MODULE = "bl_ext.user_default.linepose"
 
 
 def test_zip_holds_only_the_addon(extension_zip):

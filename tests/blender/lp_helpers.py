@@ -1,0 +1,99 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Helpers shared by the Blender tests (imported as a plain module; tests/blender is on sys.path)."""
+
+import json
+import os
+import shutil
+
+import bpy
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SAMPLE = os.path.join(ROOT, "examples", "sample")
+
+
+def copy_sample(tmp_path) -> str:
+    """Copy examples/sample into tmp_path/sample (tests never write into the repository); returns the dir."""
+    dst = os.path.join(str(tmp_path), "sample")
+    shutil.copytree(SAMPLE, dst)
+    return dst
+
+
+def load_json(path):
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def rna_snapshot(struct, depth=0):
+    """Plain nested data of every RNA property of ``struct`` (PropertyGroups, collections, pointers by name)."""
+    out = {}
+    for prop in struct.bl_rna.properties:
+        k = prop.identifier
+        if k == "rna_type":
+            continue
+        v = getattr(struct, k)
+        if prop.type == 'COLLECTION':
+            out[k] = [rna_snapshot(item, depth + 1) for item in v]
+        elif prop.type == 'POINTER':
+            if isinstance(v, bpy.types.PropertyGroup):
+                out[k] = rna_snapshot(v, depth + 1)
+            else:
+                out[k] = None if v is None else v.name
+        elif getattr(prop, "is_array", False) or (prop.type in {'FLOAT', 'INT', 'BOOLEAN'} and prop.array_length):
+            out[k] = [round(float(x), 6) for x in v]
+        elif prop.type == 'FLOAT':
+            out[k] = round(float(v), 6)
+        else:
+            out[k] = v
+    return out
+
+
+def state(scene):
+    """Everything a failed operator must leave untouched: the add-on data and the datablock counts."""
+    return {
+        "linepose": rna_snapshot(scene.linepose),
+        "objects": sorted(o.name for o in bpy.data.objects),
+        "cameras": len(bpy.data.cameras),
+        "images": sorted(i.name for i in bpy.data.images),
+        "scene_camera": scene.camera.name if scene.camera else None,
+    }
+
+
+def select_edges_on_segments(obj, segments, tol=1e-4):
+    """In Edit Mode of ``obj``: select exactly the edges lying on the given world segments (K, 2, 3)."""
+    import bmesh
+
+    bm = bmesh.from_edit_mesh(obj.data)
+    mw = np.array(obj.matrix_world)
+    for v in bm.verts:
+        v.select = False
+    for e in bm.edges:
+        e.select = False
+    for f in bm.faces:
+        f.select = False
+    count = 0
+    for A, B in np.asarray(segments, dtype=float):
+        d = B - A
+        L = np.linalg.norm(d)
+        u = d / L
+        for e in bm.edges:
+            P = np.array([mw[:3, :3] @ np.array(v.co) + mw[:3, 3] for v in e.verts])
+            s = (P - A) @ u
+            off = np.linalg.norm(P - A - np.outer(s, u), axis=1)
+            if np.all(off < tol) and np.all(s > -tol) and np.all(s < L + tol):
+                e.select = True
+                for v in e.verts:
+                    v.select = True
+                count += 1
+    bm.select_flush(True)
+    bmesh.update_edit_mesh(obj.data)
+    return count
+
+
+def enter_edit_mode(obj):
+    for o in bpy.context.view_layer.objects:
+        o.select_set(False)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    bpy.ops.object.mode_set(mode='EDIT')
+    bpy.ops.mesh.select_mode(type='EDGE')
