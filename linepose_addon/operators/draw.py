@@ -376,38 +376,6 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         self._finish(context)
 
 
-class LINEPOSE_OT_delete_line_2d(bpy.types.Operator):
-    """Delete the selected 2D lines of the active photo (and the pairs that use them)"""
-
-    bl_idname = "linepose.delete_line_2d"
-    bl_label = "Delete 2D Line"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        photo = active_photo(context)
-        if photo is None:
-            cls.poll_message_set("Add a photo first")
-            return False
-        if not photo.lines_2d:
-            cls.poll_message_set("The photo has no 2D lines")
-            return False
-        return True
-
-    def execute(self, context):
-        photo = active_photo(context)
-        sel = [line.uid for line in photo.lines_2d if line.select]
-        if not sel and 0 <= photo.active_line_2d_index < len(photo.lines_2d):
-            sel = [photo.lines_2d[photo.active_line_2d_index].uid]
-        if not sel:
-            self.report({'ERROR'}, "No 2D line selected")
-            return {'CANCELLED'}
-        n_pairs = sum(delete_line(photo, uid) for uid in sel)
-        self.report({'INFO'}, f"Deleted {len(sel)} line(s)" + (f" and {n_pairs} pair(s)" if n_pairs else ""))
-        _redraw(context)
-        return {'FINISHED'}
-
-
 class LINEPOSE_OT_snap_line_2d(bpy.types.Operator):
     """Snap the active 2D line to the nearest straight edge of the photo"""
 
@@ -451,7 +419,7 @@ def _redraw(context):
                 area.tag_redraw()
 
 
-CLASSES = (LINEPOSE_OT_draw_lines, LINEPOSE_OT_delete_line_2d, LINEPOSE_OT_snap_line_2d)
+CLASSES = (LINEPOSE_OT_draw_lines, LINEPOSE_OT_snap_line_2d)
 
 
 def unregister():

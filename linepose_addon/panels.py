@@ -1,0 +1,250 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The "LinePose" sidebar tab, in the Image Editor and in the 3D Viewport (the same panels in both).
+
+Photo (selector, image, intrinsics) · Lines (line tool, snapping, 2D / 3D line lists) · Pairs (UIList with
+residual and inlier mark, pair / reorder / disable / remove) · Solve (live mode, result with σ) · Camera
+(create / update, look through) · Texture (only if the texture operators are registered) · Import / Export.
+Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in the tooltip.
+"""
+
+import bpy
+
+from .operators.draw import STATE
+from .overlay.common import pair_maps
+from .properties import active_photo
+
+
+def _op_registered(idname):
+    """True if the operator ``module.name`` is registered (the texture part is optional)."""
+    mod, _, name = idname.partition(".")
+    try:
+        getattr(getattr(bpy.ops, mod), name).get_rna_type()
+    except (AttributeError, KeyError):
+        return False
+    return True
+
+
+def _length(a, b):
+    return sum((x - y) ** 2 for x, y in zip(a, b)) ** 0.5
+
+
+class LINEPOSE_UL_photos(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False, icon='IMAGE_DATA')
+        if item.solved:
+            row.label(text=f"{item.rms_px:.2f} px", icon='CHECKMARK')
+
+
+class LINEPOSE_UL_lines_2d(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        by2, _ = pair_maps(data)
+        row = layout.row(align=True)
+        pi = by2.get(item.uid)
+        row.label(text=f"2D {item.uid}", icon='IPO_LINEAR')
+        row.label(text=f"{_length(item.p1, item.p2):.0f} px")
+        row.label(text=f"pair {pi + 1}" if pi is not None else "unpaired")
+
+
+class LINEPOSE_UL_lines_3d(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        _, by3 = pair_maps(data)
+        row = layout.row(align=True)
+        pi = by3.get(item.uid)
+        row.label(text=f"3D {item.uid}", icon='MESH_DATA')
+        row.label(text=f"{_length(item.p1, item.p2):.2f} m")
+        row.label(text=f"pair {pi + 1}" if pi is not None else "unpaired")
+
+
+class LINEPOSE_UL_pairs(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        row.label(text=f"{index + 1}:  2D {item.line_2d_uid} ↔ 3D {item.line_3d_uid}")
+        if data.solved and item.enabled:
+            mark = 'CHECKMARK' if item.inlier else 'ERROR'
+            row.label(text=f"{item.residual_px:.2f} px", icon=mark)
+        elif not item.enabled:
+            row.label(text="off")
+        else:
+            row.label(text="")
+
+
+class _LinePosePanel:
+    bl_region_type = 'UI'
+    bl_category = "LinePose"
+
+
+def _no_photo(layout):
+    layout.label(text="Add a photo to start", icon='INFO')
+
+
+def draw_photo(self, context):
+    layout = self.layout
+    settings = context.scene.linepose
+    row = layout.row()
+    row.template_list("LINEPOSE_UL_photos", "", settings, "photos", settings, "active_photo_index", rows=2)
+    col = row.column(align=True)
+    col.operator("linepose.add_photo", text="", icon='ADD')
+    col.operator("linepose.add_photo_from_image", text="", icon='IMAGE_DATA')
+    col.operator("linepose.remove_photo", text="", icon='REMOVE')
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    layout.prop(photo, "image")
+    if photo.image is not None and photo.image.size[0] > 0:
+        layout.label(text=f"{photo.image.size[0]} × {photo.image.size[1]} px")
+    box = layout.box()
+    box.label(text="Intrinsics", icon='CAMERA_DATA')
+    box.prop(photo, "focal_unit", expand=True)
+    if photo.focal_unit == 'MM':
+        box.prop(photo, "focal_mm")
+        box.prop(photo, "sensor_width_mm")
+    else:
+        box.prop(photo, "focal_px")
+    if photo.exif_focal_mm > 0 or photo.exif_focal_35mm > 0:
+        box.label(text=f"EXIF: {photo.exif_focal_mm:g} mm (35 mm eq. {photo.exif_focal_35mm:g})")
+    box.prop(photo, "estimate_focal")
+    box.prop(photo, "use_custom_principal_point")
+    if photo.use_custom_principal_point:
+        r = box.row(align=True)
+        r.prop(photo, "cx")
+        r.prop(photo, "cy")
+
+
+def draw_lines(self, context):
+    layout = self.layout
+    settings = context.scene.linepose
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    row = layout.row(align=True)
+    if context.area.type == 'IMAGE_EDITOR':
+        row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=STATE["running"],
+                     text="Line Tool Running (Esc)" if STATE["running"] else "Draw Lines")
+    else:
+        row.label(text="Draw 2D lines in the Image Editor", icon='INFO')
+    row.prop(settings, "snap_edges", text="Snap", toggle=True, icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
+    layout.label(text=f"2D lines ({len(photo.lines_2d)})")
+    row = layout.row()
+    row.template_list("LINEPOSE_UL_lines_2d", "", photo, "lines_2d", photo, "active_line_2d_index", rows=3)
+    col = row.column(align=True)
+    col.operator("linepose.remove_line_2d", text="", icon='REMOVE')
+    col.operator("linepose.snap_line_2d", text="", icon='SNAP_ON')
+    layout.label(text=f"3D lines ({len(photo.lines_3d)})")
+    layout.operator("linepose.add_lines_3d", icon='EDGESEL')
+    row = layout.row()
+    row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=3)
+    col = row.column(align=True)
+    col.operator("linepose.remove_line_3d", text="", icon='REMOVE')
+
+
+def draw_pairs(self, context):
+    layout = self.layout
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    col = layout.column(align=True)
+    col.operator("linepose.pair_selected_edge", icon='LINKED')
+    col.operator("linepose.pair", text="Pair Active 2D + Active 3D Line", icon='LINKED')
+    n_on = sum(1 for p in photo.pairs if p.enabled)
+    layout.label(text=f"Pairs: {len(photo.pairs)} ({n_on} enabled)")
+    row = layout.row()
+    row.template_list("LINEPOSE_UL_pairs", "", photo, "pairs", photo, "active_pair_index", rows=4)
+    col = row.column(align=True)
+    col.operator("linepose.unpair", text="", icon='REMOVE')
+    col.separator()
+    col.operator("linepose.move_pair", text="", icon='TRIA_UP').direction = 'UP'
+    col.operator("linepose.move_pair", text="", icon='TRIA_DOWN').direction = 'DOWN'
+
+
+def draw_solve(self, context):
+    layout = self.layout
+    settings = context.scene.linepose
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    row = layout.row(align=True)
+    row.scale_y = 1.4
+    row.operator("linepose.solve", icon='PLAY')
+    row = layout.row(align=True)
+    row.prop(settings, "live_solve", toggle=True, icon='REC' if settings.live_solve else 'PLAY')
+    row.prop(photo, "estimate_focal", text="Focal", toggle=True)
+    if not photo.solved:
+        layout.label(text="Not solved yet")
+        return
+    box = layout.box()
+    n_on = sum(1 for p in photo.pairs if p.enabled)
+    box.label(text=f"RMS {photo.rms_px:.3f} px · {photo.n_inliers}/{n_on} inliers", icon='CHECKMARK')
+    box.label(text=f"{photo.method} · {photo.iterations} iterations")
+    sp = photo.std_position
+    sa = photo.std_angles
+    box.label(text=f"σ position  {sp[0] * 100:.1f} {sp[1] * 100:.1f} {sp[2] * 100:.1f} cm")
+    box.label(text=f"σ ω φ κ  {sa[0]:.3f}° {sa[1]:.3f}° {sa[2]:.3f}°")
+    if photo.estimate_focal:
+        box.label(text=f"focal {photo.solved_fx:.1f} px  σ {photo.std_focal:.2f} px")
+    else:
+        box.label(text=f"focal {photo.solved_fx:.1f} px (fixed)")
+
+
+def draw_camera(self, context):
+    layout = self.layout
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    col = layout.column(align=True)
+    col.operator("linepose.create_camera", icon='OUTLINER_OB_CAMERA')
+    col.operator("linepose.look_through", icon='VIEW_CAMERA')
+    if photo.camera is not None:
+        layout.label(text=f"Camera: {photo.camera.name}", icon='CAMERA_DATA')
+    texture_ops = [op for op in ("linepose.project_photo", "linepose.bake_texture", "linepose.remove_projection")
+                   if _op_registered(op)]
+    if texture_ops:
+        box = layout.box()
+        box.label(text="Texture", icon='TEXTURE')
+        col = box.column(align=True)
+        for op in texture_ops:
+            col.operator(op)
+
+
+def draw_io(self, context):
+    layout = self.layout
+    row = layout.row(align=True)
+    row.operator("linepose.import_pairs", icon='IMPORT')
+    row.operator("linepose.export_pairs", icon='EXPORT')
+
+
+_SECTIONS = (
+    # (id, label, draw, default closed)
+    ("photo", "Photo", draw_photo, False),
+    ("lines", "Lines", draw_lines, False),
+    ("pairs", "Pairs", draw_pairs, False),
+    ("solve", "Solve", draw_solve, False),
+    ("camera", "Camera & Texture", draw_camera, False),
+    ("io", "Import / Export", draw_io, True),
+)
+
+
+def _make_panels():
+    classes = []
+    for space, tag in (('IMAGE_EDITOR', "image"), ('VIEW_3D', "view3d")):
+        for sid, label, fn, closed in _SECTIONS:
+            attrs = {
+                "bl_idname": f"LINEPOSE_PT_{tag}_{sid}",
+                "bl_label": label,
+                "bl_space_type": space,
+                "draw": fn,
+                "poll": classmethod(lambda cls, context: getattr(context.scene, "linepose", None) is not None),
+            }
+            if closed:
+                attrs["bl_options"] = {'DEFAULT_CLOSED'}
+            classes.append(type(f"LINEPOSE_PT_{tag}_{sid}", (_LinePosePanel, bpy.types.Panel), attrs))
+    return tuple(classes)
+
+
+CLASSES = (LINEPOSE_UL_photos, LINEPOSE_UL_lines_2d, LINEPOSE_UL_lines_3d, LINEPOSE_UL_pairs) + _make_panels()
