@@ -24,6 +24,8 @@ MODULES = (
     "operators.texture",
     "overlay",
     "operators.draw",
+    "operators.ui_ops",
+    "panels",
 )
 
 _registered = []  # (module, classes) in registration order
