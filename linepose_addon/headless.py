@@ -101,10 +101,10 @@ def add_photo(scene, filepath: str | None = None, image=None, name: str | None =
                 raise PhotoError(f"Cannot load image {path}: {exc}") from None
     w, h = int(image.size[0]), int(image.size[1])
     if w <= 0 or h <= 0:
+        what, where = image.name, bpy.path.abspath(image.filepath) if image.filepath else image.name
         if created is not None:
             bpy.data.images.remove(created)
-        where = bpy.path.abspath(image.filepath) if image.filepath else image.name
-        raise PhotoError(f"Image '{image.name}' has no pixels (missing on disk or not an image): {where}")
+        raise PhotoError(f"Image '{what}' has no pixels (missing on disk or not an image): {where}")
     photo = settings.photos.add()
     photo.name = name or image.name
     photo.image = image
