@@ -21,8 +21,17 @@ Sastry 2007: Gauss–Newton on F = N_O·N_E/(|N_O||N_E|) − 1 from an initial p
 """
 
 from .solve import solve_pose
-from .types import (CheiralityError, DegenerateConfigurationError, Intrinsics, InvalidInputError, PairsFileError,
-                    PoseResult, SolveOptions, SolverError, TooFewPairsError)
+from .types import (
+                    CheiralityError,
+                    DegenerateConfigurationError,
+                    Intrinsics,
+                    InvalidInputError,
+                    PairsFileError,
+                    PoseResult,
+                    SolveOptions,
+                    SolverError,
+                    TooFewPairsError,
+)
 
 __all__ = ["Intrinsics", "PoseResult", "SolveOptions", "solve_pose", "SolverError", "InvalidInputError",
            "TooFewPairsError", "DegenerateConfigurationError", "CheiralityError", "PairsFileError"]

@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import _rx, _ry, _rz, cross, image_lines, opk_from_rotation, pair_rms, line_residuals, \
-    rotation_from_opk
+from .geometry import _rx, _ry, _rz, cross, image_lines, line_residuals, opk_from_rotation, pair_rms, rotation_from_opk
 from .refine import Problem, pose_std
-from .types import InvalidInputError, Intrinsics, PoseResult, SolveOptions, TooFewPairsError
+from .types import Intrinsics, InvalidInputError, PoseResult, SolveOptions, TooFewPairsError
 
 
 def _drx(a):

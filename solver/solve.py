@@ -23,8 +23,14 @@ from .init_dlt import dlt_pose
 from .init_planar import planar_poses
 from .minimal import p3l
 from .refine import Problem, pose_std, refine
-from .types import CheiralityError, DegenerateConfigurationError, InvalidInputError, Intrinsics, PoseResult, \
-    SolveOptions
+from .types import (
+    CheiralityError,
+    DegenerateConfigurationError,
+    Intrinsics,
+    InvalidInputError,
+    PoseResult,
+    SolveOptions,
+)
 from .validate import check_counts, check_degenerate, check_inputs
 
 METHODS = ("auto", "seed")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .types import DegenerateConfigurationError, InvalidInputError, Intrinsics, TooFewPairsError
+from .types import DegenerateConfigurationError, Intrinsics, InvalidInputError, TooFewPairsError
 
 
 def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:

@@ -1,0 +1,237 @@
+"""``python -m solver.bench``: accuracy and speed targets, every baseline measured in the same run.
+
+Rows (synthetic protocol of :mod:`solver.synthetic`, ≥ 200 scenes per row by default):
+
+- general scenes n = 4 (σ 0.5 px), 6, 12, 30 (σ 1 px): median rotation / centre error vs the "ML optimum" (the same
+  cost refined from the TRUE pose), success = rotation error < 1°;
+- coplanar scenes (random lines, and two families of parallel lines) n = 6, 12: success, mirrored/behind poses;
+- n = 20 with 30 % wrong pairs: success, error vs the ML optimum on the true inliers;
+- ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free;
+- the seed paper's Table 2 starts: default method and ``method="seed"`` (success, iterations, time);
+- speed vs PoseLib's ``estimate_absolute_pose_pnpl`` (if installed; lines only, ``max_epipolar_error`` 4 px).
+
+PoseLib and the benchmark itself are not runtime dependencies of LinePose.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from . import solve_pose
+from .geometry import camera_center, image_lines, opk_from_rotation, rotation_angle_deg, rotation_from_opk
+from .refine import Problem, refine
+from .synthetic import random_problem
+
+TABLE2 = [  # the paper's Table 2: initial error (position m, ω φ κ degrees) added to the truth
+    ("Test 1", (-11.9117, 5.2837, 2.6052), (-100.48, -182.46, 93.94)),
+    ("Test 2", (-2.2, -1.2, 3.5), (60.5, -10.9, -50.2)),
+    ("Test 3", (2.2, 1.2, -3.5), (-60.5, 10.9, 50.2)),
+]
+
+
+def _errors(R, t, pb):
+    return rotation_angle_deg(R, pb.R), float(np.linalg.norm(camera_center(R, t) - camera_center(pb.R, pb.t)))
+
+
+def _ml(pb, mask=None, estimate_focal=False, K0=None):
+    m = slice(None) if mask is None else mask
+    prob = Problem(image_lines(pb.lines_2d[m]), pb.lines_3d[m])
+    return refine(prob, pb.R, pb.t, pb.K if K0 is None else K0, estimate_focal=estimate_focal, max_iterations=100)
+
+
+def _fmt_row(name, ours, ml, extra=""):
+    return f"{name:<34} {ours:>10.4f} {ml:>10.4f} {ours / ml if ml > 0 else float('nan'):>7.3f}  {extra}"
+
+
+def accuracy_rows(scenes: int, rng, out):
+    out("\n## Accuracy: median errors, ours vs ML optimum (refined from the true pose)")
+    out(f"{'case':<34} {'ours':>10} {'ML':>10} {'ratio':>7}  success ours / ML (rot err < 1°)")
+    for n, sigma in ((4, 0.5), (6, 1.0), (12, 1.0), (30, 1.0)):
+        er, ec, mr, mc, ok, okm = [], [], [], [], 0, 0
+        for _ in range(scenes):
+            pb = random_problem(rng, n, sigma, "general", partial=False)
+            res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+            a, c = _errors(res.rotation, res.translation, pb)
+            ml = _ml(pb)
+            am, cm = _errors(ml.R, ml.t, pb)
+            er.append(a), ec.append(c), mr.append(am), mc.append(cm)
+            ok += a < 1.0
+            okm += am < 1.0
+        succ = f"{100 * ok / scenes:.1f} % / {100 * okm / scenes:.1f} %"
+        out(_fmt_row(f"n={n} σ={sigma} rotation (deg)", np.median(er), np.median(mr), succ))
+        out(_fmt_row(f"n={n} σ={sigma} centre (m)", np.median(ec), np.median(mc)))
+    # partial edges (2D segment a random part of the projected edge), not in the paper's protocol
+    er, mr, ok = [], [], 0
+    for _ in range(scenes):
+        pb = random_problem(rng, 12, 1.0, "general", partial=True)
+        res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+        a, _ = _errors(res.rotation, res.translation, pb)
+        ml = _ml(pb)
+        er.append(a), mr.append(_errors(ml.R, ml.t, pb)[0])
+        ok += a < 1.0
+    out(_fmt_row("n=12 σ=1 partial edges rot (deg)", np.median(er), np.median(mr), f"{100 * ok / scenes:.1f} %"))
+
+
+def coplanar_rows(scenes: int, rng, out):
+    out("\n## Coplanar scenes (σ 1 px): success = rotation error < 1° ; 'at ML' = same minimum as from the truth")
+    out(f"{'case':<34} {'success':>9} {'ML succ.':>9} {'at ML':>7} {'behind':>7} {'med ratio':>9}")
+    for kind in ("coplanar", "coplanar-grid"):
+        for n in (6, 12):
+            ok = okm = at = behind = 0
+            er, mr = [], []
+            for _ in range(scenes):
+                pb = random_problem(rng, n, 1.0, kind, partial=False)
+                res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+                a, _ = _errors(res.rotation, res.translation, pb)
+                ml = _ml(pb)
+                am, _ = _errors(ml.R, ml.t, pb)
+                X = pb.lines_3d.reshape(-1, 3)
+                behind += bool(np.any(X @ res.rotation[2] + res.translation[2] <= 0))
+                ok += a < 1.0
+                okm += am < 1.0
+                at += rotation_angle_deg(res.rotation, ml.R) < 1e-3
+                er.append(a), mr.append(am)
+            out(f"{kind + f' n={n}':<34} {100 * ok / scenes:>8.1f}% {100 * okm / scenes:>8.1f}% "
+                f"{100 * at / scenes:>6.1f}% {behind:>7d} {np.median(er) / np.median(mr):>9.3f}")
+
+
+def outlier_rows(scenes: int, rng, out):
+    out("\n## n = 20, 30 % wrong pairs (σ 1 px)")
+    er, ec, mr, mc, ok, tp, fp = [], [], [], [], 0, 0, 0
+    for _ in range(scenes):
+        pb = random_problem(rng, 20, 1.0, "general", outlier_ratio=0.3, partial=False)
+        res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+        a, c = _errors(res.rotation, res.translation, pb)
+        ml = _ml(pb, pb.inliers)
+        am, cm = _errors(ml.R, ml.t, pb)
+        er.append(a), ec.append(c), mr.append(am), mc.append(cm)
+        ok += a < 1.0
+        tp += int(np.sum(res.inliers & pb.inliers))
+        fp += int(np.sum(res.inliers & ~pb.inliers))
+    n_in = scenes * 14
+    out(f"{'case':<34} {'ours':>10} {'ML':>10} {'ratio':>7}")
+    out(_fmt_row("rotation (deg)", np.median(er), np.median(mr), f"success {100 * ok / scenes:.1f} %"))
+    out(_fmt_row("centre (m)", np.median(ec), np.median(mc),
+                 f"inlier recall {100 * tp / n_in:.1f} %, wrong pairs kept {fp}"))
+
+
+def focal_rows(scenes: int, rng, out):
+    out("\n## estimate_focal, n = 12, σ 1 px (start: focal off by up to ±30 %)")
+    ef, mf, ok = [], [], 0
+    for _ in range(scenes):
+        pb = random_problem(rng, 12, 1.0, "general", partial=False)
+        K0 = pb.K.with_focal(pb.K.fx * rng.uniform(0.7, 1.3))
+        res = solve_pose(pb.lines_2d, pb.lines_3d, K0, estimate_focal=True)
+        ml = _ml(pb, estimate_focal=True)
+        ef.append(abs(res.intrinsics.fx - pb.K.fx))
+        mf.append(abs(ml.K.fx - pb.K.fx))
+        ok += rotation_angle_deg(res.rotation, pb.R) < 1.0
+    out(f"{'case':<34} {'ours':>10} {'ML':>10} {'ratio':>7}")
+    out(_fmt_row("focal error (px)", np.median(ef), np.median(mf), f"success {100 * ok / scenes:.1f} %"))
+
+
+def table2_rows(scenes: int, seed_scenes: int, rng, out):
+    out(f"\n## The seed paper's Table 2 starts (n = 12, σ 1 px); default: {scenes} scenes, seed: {seed_scenes} scenes")
+    out(f"{'start':<8} {'default succ.':>13} {'default ms':>10} {'seed succ.':>10} {'seed iters':>10} "
+        f"{'seed conv.':>10} {'seed s':>8} {'seed rot°':>9} {'seed pos m':>10} {'speed-up':>9}")
+    rows = []
+    for name, dpos, dang in TABLE2:
+        okd, td, oks, its, conv, ts, rs, ps = 0, [], 0, [], 0, [], [], []
+        for k in range(scenes):
+            pb = random_problem(rng, 12, 1.0, "general", partial=False)
+            C = camera_center(pb.R, pb.t)
+            Rcw = rotation_from_opk(*(opk_from_rotation(pb.R.T) + np.radians(dang)))
+            C0 = C + np.array(dpos)
+            init = (Rcw.T, -Rcw.T @ C0)
+            t0 = time.perf_counter()
+            res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=init)
+            td.append(time.perf_counter() - t0)
+            okd += rotation_angle_deg(res.rotation, pb.R) < 1.0
+            if k < seed_scenes:
+                t0 = time.perf_counter()
+                rs_ = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=init, method="seed")
+                ts.append(time.perf_counter() - t0)
+                a, c = _errors(rs_.rotation, rs_.translation, pb)
+                oks += a < 1.0
+                its.append(rs_.iterations)
+                conv += rs_.iterations < 20000
+                rs.append(a), ps.append(c)
+        sp = np.median(ts) / np.median(td)
+        rows.append(sp)
+        out(f"{name:<8} {100 * okd / scenes:>12.1f}% {1e3 * np.median(td):>10.3f} {100 * oks / seed_scenes:>9.1f}% "
+            f"{int(np.median(its)):>10d} {100 * conv / seed_scenes:>9.0f}% {np.median(ts):>8.3f} "
+            f"{np.median(rs):>9.3f} {np.median(ps):>10.3f} {sp:>8.0f}×")
+    return rows
+
+
+def speed_rows(scenes: int, rng, out):
+    try:
+        import poselib
+    except ImportError:
+        out("\n## Speed: poselib not installed (pip install poselib) — skipped")
+        return
+    out("\n## Speed: median time per solve (ms), same scenes")
+
+    def pl(pb, opts):
+        cam = {"model": "PINHOLE", "width": pb.K.width, "height": pb.K.height,
+               "params": [pb.K.fx, pb.K.fy, pb.K.cx, pb.K.cy]}
+        return poselib.estimate_absolute_pose_pnpl(np.zeros((0, 2)), np.zeros((0, 3)), pb.lines_2d[:, 0],
+                                                   pb.lines_2d[:, 1], pb.lines_3d[:, 0], pb.lines_3d[:, 1],
+                                                   cam, opts, {})
+
+    def timed(fn, *args):
+        t0 = time.perf_counter()
+        r = fn(*args)
+        return time.perf_counter() - t0, r
+
+    for label, outl in (("n=12, no wrong pairs", 0.0), ("n=20, 30 % wrong pairs", 0.3)):
+        n = 12 if outl == 0 else 20
+        probs = [random_problem(rng, n, 1.0, "general", outlier_ratio=outl, partial=False) for _ in range(scenes)]
+        t_ours, t_def, t_fast, ok_o, ok_d, ok_f = [], [], [], 0, 0, 0
+        for pb in probs:  # interleaved, so that machine load hits all three alike
+            dt, r = timed(solve_pose, pb.lines_2d, pb.lines_3d, pb.K)
+            t_ours.append(dt)
+            ok_o += rotation_angle_deg(r.rotation, pb.R) < 1.0
+            dt, (pose, _) = timed(pl, pb, {"max_epipolar_error": 4.0})
+            t_def.append(dt)
+            ok_d += rotation_angle_deg(pose.R, pb.R) < 1.0
+            dt, (pose, _) = timed(pl, pb, {"max_epipolar_error": 4.0, "min_iterations": 10})
+            t_fast.append(dt)
+            ok_f += rotation_angle_deg(pose.R, pb.R) < 1.0
+        mo, md, mf = (1e3 * np.median(x) for x in (t_ours, t_def, t_fast))
+        out(f"{label}: LinePose {mo:.3f} ms ({100 * ok_o / scenes:.0f} % ok) | PoseLib default {md:.3f} ms "
+            f"({100 * ok_d / scenes:.0f} % ok) -> ratio {mo / md:.3f} | PoseLib min_iterations=10 {mf:.3f} ms "
+            f"({100 * ok_f / scenes:.0f} % ok) -> ratio {mo / mf:.3f}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m solver.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", type=int, default=200, help="scenes per row (default 200)")
+    ap.add_argument("--seed-scenes", type=int, default=10, help="scenes per Table 2 row for method='seed' "
+                    "(each runs up to 20,000 Gauss-Newton iterations, ~3 s)")
+    ap.add_argument("--only", default="accuracy,coplanar,outliers,focal,table2,speed")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(2024)
+    only = set(args.only.split(","))
+    out = print
+    out(f"LinePose solver benchmark — {args.scenes} scenes per row, 1280×960 px, f = 967.74 px")
+    if "accuracy" in only:
+        accuracy_rows(args.scenes, rng, out)
+    if "coplanar" in only:
+        coplanar_rows(args.scenes, rng, out)
+    if "outliers" in only:
+        outlier_rows(args.scenes, rng, out)
+    if "focal" in only:
+        focal_rows(args.scenes, rng, out)
+    if "table2" in only:
+        table2_rows(args.scenes, min(args.seed_scenes, args.scenes), rng, out)
+    if "speed" in only:
+        speed_rows(args.scenes, rng, out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
