@@ -3,12 +3,14 @@
 """Build the LinePose extension zip: ``python tools/build_extension.py`` -> dist/linepose-<version>.zip.
 
 Uses Blender's own extension tool (``blender_ext.py``, shipped with Blender and with the ``bpy`` wheel):
-``validate`` on the source tree, ``build``, then ``validate`` on the zip; finally checks that the zip holds
-only what the add-on needs (``__init__.py``, ``blender_manifest.toml``, ``LICENSE``, ``linepose_addon/``,
+``validate`` on the source tree, ``build`` from a staged copy of the add-on's files (so stray files in the
+checkout never end up in the zip), then ``validate`` on the zip; finally checks that the zip holds only what
+the add-on needs (``__init__.py``, ``blender_manifest.toml``, ``LICENSE``, ``linepose_addon/``,
 ``solver/``) and no caches. Prints the zip's path. Exit status 2 with one line on stderr on failure.
 
-The tool is looked up in this order: ``--blender-ext PATH``, ``$LINEPOSE_BLENDER_EXT``, the installed ``bpy``
-wheel (found without importing it), ``blender`` on PATH (``blender --command extension ...``).
+The tool is looked up in this order: ``--blender-ext PATH``, ``$LINEPOSE_BLENDER_EXT``, the running Blender
+(when called from a script inside Blender), the installed ``bpy`` wheel (found without importing it),
+``blender`` on PATH (``blender --command extension ...``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import tomllib
 import zipfile
 
@@ -39,8 +42,11 @@ def find_tool(explicit: str | None = None) -> list[str]:
         if not os.path.isfile(path):
             raise BuildError(f"blender_ext.py not found: {path}")
         return [sys.executable, path]
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and getattr(bpy.app, "binary_path", ""):  # inside Blender (blender --python ...)
+        return [bpy.app.binary_path, "--factory-startup", "--command", "extension"]
     spec = importlib.util.find_spec("bpy")
-    if spec is not None and spec.origin:
+    if spec is not None and spec.origin and os.path.isfile(spec.origin):
         pkg = os.path.dirname(spec.origin)
         hits = sorted(glob.glob(os.path.join(pkg, "*", "scripts", "addons_core", "bl_pkg", "cli", "blender_ext.py")))
         if hits:
@@ -80,17 +86,30 @@ def check_zip(zip_path: str) -> list[str]:
     return names
 
 
+def stage(source_dir: str, stage_dir: str) -> None:
+    """Copy exactly the add-on's files (no caches, no dot-files) into ``stage_dir``."""
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".*")
+    for name in sorted(ALLOWED_TOP):
+        src = os.path.join(source_dir, name)
+        if os.path.isdir(src):
+            shutil.copytree(src, os.path.join(stage_dir, name), ignore=ignore)
+        elif os.path.isfile(src):
+            shutil.copy2(src, os.path.join(stage_dir, name))
+
+
 def build(source_dir: str = ROOT, output_dir: str | None = None, tool: list[str] | None = None) -> str:
-    """Validate, build and check; returns the zip path."""
+    """Validate, build (from a staged copy holding only the add-on's files) and check; returns the zip path."""
     tool = tool or find_tool()
     output_dir = output_dir or os.path.join(source_dir, "dist")
     os.makedirs(output_dir, exist_ok=True)
     ext_id, version = manifest_version(source_dir)
-    zip_path = os.path.join(output_dir, f"{ext_id}-{version}.zip")
+    zip_path = os.path.join(os.path.abspath(output_dir), f"{ext_id}-{version}.zip")
     if os.path.exists(zip_path):
         os.remove(zip_path)
     _run(tool, "validate", [source_dir])
-    _run(tool, "build", ["--source-dir", source_dir, "--output-filepath", zip_path])
+    with tempfile.TemporaryDirectory(prefix="linepose-stage-") as staged:
+        stage(source_dir, staged)
+        _run(tool, "build", ["--source-dir", staged, "--output-filepath", zip_path])
     _run(tool, "validate", [zip_path])
     check_zip(zip_path)
     return zip_path

@@ -1,0 +1,262 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Solve a photo's camera from its line pairs and save the scene with that camera as the active camera.
+
+Under Blender (4.2 or later)::
+
+    blender --background SCENE.blend --python examples/solve_camera.py -- \\
+        --photo P.jpg --pairs P.json --save OUT.blend
+
+With the ``bpy`` wheel (Python 3.11, ``pip install bpy==5.0.1``)::
+
+    python examples/solve_camera.py --blend SCENE.blend --photo P.jpg --pairs P.json --save OUT.blend
+
+``P.json`` is a ``linepose-pairs/1`` file (see README.md). Intrinsics, from strongest to weakest: the command
+line (``--focal-mm`` with ``--sensor-mm``, or ``--focal-px``; ``--estimate-focal`` lets the solver refine the
+focal length), the pairs file's ``intrinsics``, the photo's EXIF focal length, else 50 mm on a 36 mm sensor
+(with a warning). The saved .blend holds the photo (``--pack-image`` packs it into the file), its lines and
+pairs, the solve results, and the camera (pose, lens, sensor, shift, render size, photo as background).
+
+How the add-on is made available: an enabled LinePose extension is used as it is. Otherwise the extension
+zip (``--addon-zip``, or built from this repository with tools/build_extension.py) is installed through
+Blender's real path, ``bpy.ops.extensions.package_install_files``: with the wheel into ``user_default`` of a
+temporary user folder (set before ``bpy`` is imported), under Blender into a temporary local repository
+that is removed again at the end, so your Blender set-up is not changed. ``--from-repo`` (or a failed
+install) registers the add-on straight from this source tree instead.
+
+Bad input: one line on stderr, exit status 2.
+"""
+
+import argparse
+import importlib
+import importlib.util
+import os
+import shutil
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+PROG = "solve_camera.py"
+
+
+def in_blender() -> bool:
+    """True when run by a Blender executable (``blender --python``), False with the ``bpy`` wheel."""
+    return "bpy" in sys.modules and bool(getattr(sys.modules["bpy"].app, "binary_path", ""))
+
+
+def fail(msg: str) -> None:
+    print(f"{PROG}: error: {msg}", file=sys.stderr, flush=True)
+    sys.exit(2)
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    if "--" in argv:
+        argv = argv[argv.index("--") + 1:]
+    elif in_blender():
+        argv = []
+    else:
+        argv = argv[1:]
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    p.add_argument("--blend", help="scene to open (under Blender: default the file Blender was started with)")
+    p.add_argument("--photo", required=True, help="the photo (JPEG, PNG, ...)")
+    p.add_argument("--pairs", required=True, help="linepose-pairs/1 JSON file of the photo")
+    p.add_argument("--save", required=True, help="where to write the .blend with the solved camera")
+    p.add_argument("--focal-mm", type=float, help="focal length in mm (with --sensor-mm)")
+    p.add_argument("--sensor-mm", type=float, help="sensor size along the photo's larger side, mm (default 36)")
+    p.add_argument("--focal-px", type=float, help="focal length in pixels")
+    p.add_argument("--estimate-focal", action="store_true", help="let the solver estimate the focal length")
+    p.add_argument("--pack-image", action="store_true", help="pack the photo into the saved .blend")
+    p.add_argument("--addon-zip", help="install this extension zip instead of building one")
+    p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
+    p.add_argument("--quiet", action="store_true", help="print only the saved path")
+
+    def error(message):  # argparse's own errors: also one line and exit 2
+        fail(message)
+
+    p.error = error
+    a = p.parse_args(argv)
+    if a.focal_mm is not None and a.focal_px is not None:
+        fail("give either --focal-mm or --focal-px, not both")
+    for name in ("focal_mm", "sensor_mm", "focal_px"):
+        v = getattr(a, name)
+        if v is not None and not v > 0:
+            fail(f"--{name.replace('_', '-')} must be positive, got {v}")
+    return a
+
+
+def isolated_user_dirs() -> str:
+    """Point the wheel's Blender user folders at a temporary directory; must run before ``import bpy``."""
+    user = tempfile.mkdtemp(prefix="linepose-user-")
+    os.environ["BLENDER_USER_RESOURCES"] = user
+    for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                     ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
+        os.environ[var] = os.path.join(user, sub)
+    return user
+
+
+def _enabled_extension():
+    import bpy
+
+    for name in bpy.context.preferences.addons.keys():
+        if name.startswith("bl_ext.") and name.endswith(".linepose"):
+            return name
+    return None
+
+
+def _zip(zip_path):
+    if zip_path:
+        if not os.path.isfile(zip_path):
+            fail(f"extension zip not found: {zip_path}")
+        return zip_path
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    try:
+        import build_extension
+    finally:
+        sys.path.pop(0)
+    out = tempfile.mkdtemp(prefix="linepose-dist-")
+    try:
+        return build_extension.build(ROOT, out)
+    except build_extension.BuildError as exc:
+        shutil.rmtree(out, ignore_errors=True)
+        raise RuntimeError(str(exc)) from None
+
+
+class AddonSession:
+    """Makes the LinePose add-on available; ``close()`` undoes a temporary repository."""
+
+    def __init__(self, zip_path=None, from_repo=False):
+        self.module = None
+        self.repo_dir = None
+        self.how = ""
+        if not from_repo:
+            try:
+                self._install(zip_path)
+            except RuntimeError as exc:
+                print(f"{PROG}: could not install the extension zip ({exc}); using the source tree", flush=True)
+        if self.module is None:
+            self._from_repo()
+
+    def _install(self, zip_path):
+        import bpy
+
+        name = _enabled_extension()
+        if name:
+            self.module, self.how = importlib.import_module(name), f"enabled extension {name}"
+            return
+        built = zip_path is None
+        zip_path = _zip(zip_path)
+        try:
+            self._install_zip(bpy, zip_path)
+        finally:
+            if built:
+                shutil.rmtree(os.path.dirname(zip_path), ignore_errors=True)
+
+    def _install_zip(self, bpy, zip_path):
+        if in_blender():
+            self.repo_dir = tempfile.mkdtemp(prefix="linepose_tmp_")
+            if bpy.ops.preferences.extension_repo_add(name="LinePose (temporary)", type='LOCAL',
+                                                      use_custom_directory=True,
+                                                      custom_directory=self.repo_dir) != {'FINISHED'}:
+                raise RuntimeError("cannot add a temporary extension repository")
+            repo = next(r.module for r in bpy.context.preferences.extensions.repos
+                        if os.path.realpath(r.directory) == os.path.realpath(self.repo_dir))
+        else:
+            repo = "user_default"
+        res = bpy.ops.extensions.package_install_files(filepath=zip_path, repo=repo, enable_on_install=True)
+        name = f"bl_ext.{repo}.linepose"
+        if res != {'FINISHED'} or name not in bpy.context.preferences.addons:
+            raise RuntimeError(f"package_install_files({zip_path}) did not enable {name}")
+        self.module, self.how = importlib.import_module(name), f"installed {os.path.basename(zip_path)} as {name}"
+
+    def _from_repo(self):
+        name = "linepose_source_tree"
+        spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "__init__.py"),
+                                                      submodule_search_locations=[ROOT])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+        mod.register()
+        self.module, self.how = mod, f"registered from the source tree {ROOT}"
+
+    def close(self):
+        if self.repo_dir is None:
+            return
+        import bpy
+
+        for i, r in enumerate(bpy.context.preferences.extensions.repos):
+            if os.path.realpath(r.directory) == os.path.realpath(self.repo_dir):
+                bpy.ops.preferences.extension_repo_remove(index=i, remove_files=True)
+                break
+        shutil.rmtree(self.repo_dir, ignore_errors=True)
+
+
+def solve(a, addon, log=print):
+    """Open the scene, add the photo, import its pairs, solve, create the camera, save. Returns the photo."""
+    import bpy
+
+    headless = importlib.import_module(addon.__name__ + ".linepose_addon.headless")
+    solver = importlib.import_module(addon.__name__ + ".solver")
+    user_errors = (headless.LinePoseError, solver.SolverError)
+
+    if a.blend:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(a.blend))
+    scene = bpy.context.scene
+    try:
+        photo = headless.add_photo(scene, os.path.abspath(a.photo))
+        headless.import_pairs(scene, photo, os.path.abspath(a.pairs))
+        from_file = photo.focal_unit == 'PX'
+        if a.focal_px is not None:
+            photo.focal_unit, photo.focal_px = 'PX', a.focal_px
+        elif a.focal_mm is not None:
+            photo.focal_unit, photo.focal_mm = 'MM', a.focal_mm
+            photo.sensor_width_mm = a.sensor_mm or 36.0
+        elif a.sensor_mm is not None:
+            fail("--sensor-mm needs --focal-mm")
+        elif not from_file and photo.exif_focal_mm <= 0 and photo.exif_focal_35mm <= 0 and not a.estimate_focal:
+            log(f"{PROG}: warning: no focal length given (command line, pairs file or EXIF): "
+                "assuming 50 mm on a 36 mm sensor; use --focal-mm/--focal-px or --estimate-focal")
+        photo.estimate_focal = bool(a.estimate_focal)
+        res = headless.solve_photo(scene, photo)
+        cam = headless.create_or_update_camera(scene, photo, make_active=True)
+    except user_errors as exc:
+        fail(str(exc))
+    C = res.camera_center
+    log(f"{photo.name}: {len(res.inliers)} pairs, RMS {res.rms_px:.3f} px, {photo.n_inliers} inliers, "
+        f"method {res.method}; camera '{cam.name}' at ({C[0]:.3f}, {C[1]:.3f}, {C[2]:.3f}), "
+        f"f {res.intrinsics.fx:.2f} px = {cam.data.lens:.3f} mm on {cam.data.sensor_width:g} mm")
+    if a.pack_image and photo.image.packed_file is None:
+        photo.image.pack()
+    return photo
+
+
+def main(argv: list[str]) -> int:
+    if not in_blender():
+        isolated_user_dirs()
+    a = parse_args(argv)
+    for label, f in (("photo", a.photo), ("pairs file", a.pairs)) + ((("scene", a.blend),) if a.blend else ()):
+        if not os.path.isfile(f):
+            fail(f"{label} not found: {f}")
+    if not in_blender() and not a.blend:
+        fail("--blend SCENE.blend is required with the bpy wheel")
+    save = os.path.abspath(a.save)
+    if not os.path.isdir(os.path.dirname(save)):
+        fail(f"output folder does not exist: {os.path.dirname(save)}")
+
+    import bpy
+
+    log = (lambda *_: None) if a.quiet else (lambda msg: print(msg, flush=True))
+    session = AddonSession(a.addon_zip, a.from_repo)
+    try:
+        log(f"LinePose: {session.how}")
+        solve(a, session.module, log)
+        bpy.ops.wm.save_as_mainfile(filepath=save, relative_remap=True)
+    finally:
+        session.close()
+    print(f"saved: {save}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    code = main(sys.argv)
+    if code:
+        sys.exit(code)
