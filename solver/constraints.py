@@ -34,6 +34,7 @@ def stack_constraints(normals: np.ndarray, lines_3d: np.ndarray, pnormals: np.nd
 
 def normalise_world(X: np.ndarray) -> tuple[np.ndarray, float]:
     """Centroid (3,) and RMS radius of the points (C, 3)."""
-    mu = X.mean(axis=0)
-    s = float(np.sqrt(np.mean(np.sum((X - mu) ** 2, axis=1))))
+    mu = X.sum(axis=0) / len(X)
+    Y = X - mu
+    s = float(np.sqrt(np.einsum("ij,ij->", Y, Y) / len(X)))
     return mu, (s if s > 0 else 1.0)

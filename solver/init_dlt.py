@@ -10,7 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 from .constraints import normalise_world
-from .geometry import nearest_rotation
 
 
 def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = False
@@ -24,10 +23,13 @@ def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = Fals
     Xn = (X_rows - mu) / s
     Xh = np.concatenate([Xn, np.ones((len(Xn), 1))], axis=1)
     A = (n_rows[:, :, None] * Xh[:, None, :]).reshape(len(Xn), 12)
-    _, sv, Vt = np.linalg.svd(A, full_matrices=False)
-    if len(sv) < 12 or sv[-2] < 1e-9 * sv[0]:
+    if len(A) < 11:
         return None
-    P = Vt[-1].reshape(3, 4)
+    # null vector of A from the 12×12 normal matrix (cheaper than the SVD of A; the data are normalised)
+    ev, V = np.linalg.eigh(A.T @ A)
+    if ev[1] < 1e-14 * ev[-1]:
+        return None
+    P = V[:, 0].reshape(3, 4)
     M, tau = P[:, :3] / s, P[:, 3] - P[:, :3] @ mu / s
     g = 1.0
     if estimate_focal:
@@ -39,10 +41,12 @@ def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = Fals
         tau = tau * np.array([1.0 / g, 1.0 / g, 1.0])
     if np.linalg.det(M) < 0:
         M, tau = -M, -tau
-    sing = np.linalg.svd(M, compute_uv=False)
-    lam = float(np.mean(sing))
+    U, sing, Vt = np.linalg.svd(M)
+    lam = float(sing.sum()) / 3.0
     if lam <= 0:
         return None
-    R = nearest_rotation(M / lam)
+    R = U @ Vt
+    if np.linalg.det(R) < 0:  # cannot happen for det(M) > 0 up to rounding; keep R a rotation regardless
+        R = U @ np.diag([1.0, 1.0, -1.0]) @ Vt
     t = tau / lam
     return R, t, g

@@ -44,8 +44,8 @@ def p3l(normals: np.ndarray, dirs: np.ndarray, points: np.ndarray, rng: np.rando
     Qc = _basis_rows(normals[:, 0], rng)                # Qc n1 = e_z
     Qw3 = _basis_rows(dirs[:, 0], rng)                  # rows: x, y, d1
     Qw = Qw3[:, [2, 0, 1]]                              # rows: d1, x, y  -> Qw d1 = e_x, right-handed
-    n2 = np.einsum("bij,bkj->bki", Qc, normals[:, 1:])  # (B, 2, 3)
-    d2 = np.einsum("bij,bkj->bki", Qw, dirs[:, 1:])
+    n2 = np.matmul(normals[:, 1:], Qc.transpose(0, 2, 1))  # (B, 2, 3): rows Qc n_k
+    d2 = np.matmul(dirs[:, 1:], Qw.transpose(0, 2, 1))
     nx, ny, nz = n2[..., 0], n2[..., 1], n2[..., 2]
     dx, dy, dz = d2[..., 0], d2[..., 1], d2[..., 2]
     # coefficients of (1, cos β, sin β)
@@ -98,10 +98,11 @@ def p3l(normals: np.ndarray, dirs: np.ndarray, points: np.ndarray, rng: np.rando
     Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = ca, -sa, sa, ca, 1.0
     Rx = np.zeros((H, 3, 3))
     Rx[:, 0, 0], Rx[:, 1, 1], Rx[:, 1, 2], Rx[:, 2, 1], Rx[:, 2, 2] = 1.0, cb, -sb, sb, cb
-    R = np.einsum("hji,hjk,hkl,hlm->him", Qc[bi], Rz, Rx, Qw[bi])  # Qcᵀ Rz Rx Qw
+    R = np.matmul(np.matmul(np.matmul(Qc[bi].transpose(0, 2, 1), Rz), Rx), Qw[bi])  # Qcᵀ Rz Rx Qw
     # translation: n_iᵀ t = −n_iᵀ R P_i
     N = normals[bi]
-    rhs = -np.einsum("hij,hjk,hik->hi", N, R, points[bi])
+    RP = np.matmul(points[bi], R.transpose(0, 2, 1))             # rows R P_i
+    rhs = -np.sum(N * RP, axis=2)
     det = np.linalg.det(N)
     keep = np.abs(det) > 1e-12
     t = np.zeros((H, 3))

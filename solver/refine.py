@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import cross, opk_from_rotation, so3_exp
+from .geometry import so3_exp
 from .types import Intrinsics
 
 
@@ -28,10 +28,16 @@ class RefineResult:
 
 
 class Problem:
-    """The stacked residuals of one pose problem (lines as endpoint rows, points as u/v rows)."""
+    """The stacked residuals of one pose problem, all rows of one form.
+
+    Row k has a world point X_k and coefficients (a_k, b_k, c_k): with x_c = R X_k + t and (x, y) = x_c[:2] / z,
+    ``r_k = f · (a_k x + κ b_k y) + c_k`` where f = fx and κ = fy / fx. A line pair gives two rows (its endpoints,
+    with the unit image line (a, b, c): c_k = a cx + b cy + c), a point pair two rows (u: a = 1, b = 0,
+    c = cx − u; v: a = 0, b = 1, c = cy − v). The arrays are stored transposed (3, m) for speed.
+    """
 
     def __init__(self, lines_px: np.ndarray, lines_3d: np.ndarray, points_2d: np.ndarray | None = None,
-                 points_3d: np.ndarray | None = None) -> None:
+                 points_3d: np.ndarray | None = None, K: Intrinsics | None = None) -> None:
         n = len(lines_px)
         self.n_lines = n
         self.n_points = 0 if points_3d is None else len(points_3d)
@@ -43,53 +49,60 @@ class Problem:
             self.Xp = np.asarray(points_3d, float)
             self.uvp = np.asarray(points_2d, float)
         self.m = 2 * n + 2 * self.n_points
+        self._K = None
+        if K is not None:
+            self._prepare(K)
+
+    def _prepare(self, K: Intrinsics) -> None:
+        """Fold the principal point into c and build the transposed arrays (once per principal point)."""
+        key = (K.cx, K.cy, K.fy / K.fx)
+        if self._K == key:
+            return
+        cx, cy, kappa = key
+        rows_X = [self.X]
+        a, b, c = [self.a], [self.b], [self.a * cx + self.b * cy + self.c]
+        if self.n_points:
+            mp = self.n_points
+            rows_X.append(np.repeat(self.Xp, 2, axis=0))
+            one, zero = np.ones(mp), np.zeros(mp)
+            a.append(np.stack([one, zero], 1).ravel())
+            b.append(np.stack([zero, one], 1).ravel())
+            c.append(np.stack([cx - self.uvp[:, 0], cy - self.uvp[:, 1]], 1).ravel())
+        self.XT = np.ascontiguousarray(np.concatenate(rows_X).T)
+        self.ra = np.concatenate(a)
+        self.rb = np.concatenate(b) * kappa
+        self.rc = np.concatenate(c)
+        self._K = key
 
     def residuals(self, R, t, K) -> np.ndarray:
-        Xc = self.X @ R.T + t
-        iz = 1.0 / Xc[:, 2]
-        u = K.fx * Xc[:, 0] * iz + K.cx
-        v = K.fy * Xc[:, 1] * iz + K.cy
-        r = self.a * u + self.b * v + self.c
-        if self.n_points:
-            Xp = self.Xp @ R.T + t
-            izp = 1.0 / Xp[:, 2]
-            rp = np.stack([K.fx * Xp[:, 0] * izp + K.cx - self.uvp[:, 0],
-                           K.fy * Xp[:, 1] * izp + K.cy - self.uvp[:, 1]], axis=1).ravel()
-            r = np.concatenate([r, rp])
-        return r
+        self._prepare(K)
+        Xc = R @ self.XT
+        iz = 1.0 / (Xc[2] + t[2])
+        return K.fx * (self.ra * (Xc[0] + t[0]) + self.rb * (Xc[1] + t[1])) * iz + self.rc
 
     def linearize(self, R, t, K, estimate_focal: bool):
-        """Residuals (m,) and Jacobian (m, 6 or 7) w.r.t. (ω, t[, f])."""
-        q = self.X @ R.T
-        Xc = q + t
-        iz = 1.0 / Xc[:, 2]
-        xn, yn = Xc[:, 0] * iz, Xc[:, 1] * iz
-        u = K.fx * xn + K.cx
-        v = K.fy * yn + K.cy
-        r = self.a * u + self.b * v + self.c
-        afx, bfy = self.a * K.fx, self.b * K.fy
-        g = np.stack([afx * iz, bfy * iz, -(afx * xn + bfy * yn) * iz], axis=1)
-        cols = [cross(q, g), g]
+        """Residuals (m,) and the TRANSPOSED Jacobian (6 or 7, m) w.r.t. (ω, t[, f])."""
+        self._prepare(K)
+        q = R @ self.XT
+        iz = 1.0 / (q[2] + t[2])
+        xn = (q[0] + t[0]) * iz
+        yn = (q[1] + t[1]) * iz
+        s = self.ra * xn + self.rb * yn
+        f = K.fx
+        r = f * s + self.rc
+        JT = np.empty((7 if estimate_focal else 6, len(r)))
+        g0 = f * self.ra * iz
+        g1 = f * self.rb * iz
+        g2 = -f * s * iz
+        JT[0] = q[1] * g2 - q[2] * g1      # (q × g)
+        JT[1] = q[2] * g0 - q[0] * g2
+        JT[2] = q[0] * g1 - q[1] * g0
+        JT[3] = g0
+        JT[4] = g1
+        JT[5] = g2
         if estimate_focal:
-            cols.append((self.a * xn + self.b * yn * (K.fy / K.fx))[:, None])
-        J = np.concatenate(cols, axis=1)
-        if self.n_points:
-            qp = self.Xp @ R.T
-            Xp = qp + t
-            izp = 1.0 / Xp[:, 2]
-            xp, yp = Xp[:, 0] * izp, Xp[:, 1] * izp
-            rp = np.stack([K.fx * xp + K.cx - self.uvp[:, 0], K.fy * yp + K.cy - self.uvp[:, 1]], axis=1).ravel()
-            zero = np.zeros_like(izp)
-            gu = np.stack([K.fx * izp, zero, -K.fx * xp * izp], axis=1)
-            gv = np.stack([zero, K.fy * izp, -K.fy * yp * izp], axis=1)
-            gp = np.stack([gu, gv], axis=1).reshape(-1, 3)
-            qq = np.repeat(qp, 2, axis=0)
-            colsp = [cross(qq, gp), gp]
-            if estimate_focal:
-                colsp.append(np.stack([xp, yp * (K.fy / K.fx)], axis=1).reshape(-1, 1))
-            J = np.concatenate([J, np.concatenate(colsp, axis=1)], axis=0)
-            r = np.concatenate([r, rp])
-        return r, J
+            JT[6] = s
+        return r, JT
 
 
 def _apply(R, t, K, delta, estimate_focal):
@@ -100,24 +113,32 @@ def _apply(R, t, K, delta, estimate_focal):
 
 
 def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estimate_focal: bool = False,
-           max_iterations: int = 50, tol: float = 1e-10) -> RefineResult:
+           max_iterations: int = 50, tol: float = 1e-8) -> RefineResult:
     """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start)."""
     lam = 1e-6
-    r, J = prob.linearize(R, t, K, estimate_focal)
+    r, JT = prob.linearize(R, t, K, estimate_focal)
     cost = 0.5 * float(r @ r)
     it = 0
+    p = JT.shape[0]
+    idx = np.arange(p)
     for it in range(1, max_iterations + 1):
-        H = J.T @ J
-        grad = J.T @ r
-        diag = np.diag(H).copy()
-        diag[diag < 1e-12] = 1e-12
+        H = JT @ JT.T
+        grad = JT @ r
+        diag = np.maximum(H[idx, idx], 1e-12)
         improved = False
         for _ in range(12):
+            A = H.copy()
+            A[idx, idx] += lam * diag
             try:
-                delta = np.linalg.solve(H + lam * np.diag(diag), -grad)
+                delta = np.linalg.solve(A, -grad)
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
+            pred = -float(grad @ delta) - 0.5 * float(delta @ (H @ delta))  # model decrease
+            if 0.0 <= pred <= tol * cost and lam < 1e-3:
+                # converged: the remaining decrease is negligible; take the (tiny) step and stop
+                R, t, K = _apply(R, t, K, delta, estimate_focal)
+                return RefineResult(R, t, K, it, max(cost - pred, 0.0), prob.m, H)
             R2, t2, K2 = _apply(R, t, K, delta, estimate_focal)
             if K2.fx <= 0:
                 lam *= 10.0
@@ -133,10 +154,15 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         rel = (cost - c2) / max(cost, 1e-300)
         R, t, K, cost = R2, t2, K2, c2
         lam = max(lam * 0.1, 1e-12)
-        if rel < tol or float(np.max(np.abs(delta))) < 1e-12 or cost < 1e-24:
+        if rel < tol * 1e-3 or float(np.max(np.abs(delta))) < 1e-14 or cost < 1e-24:
             break
-        r, J = prob.linearize(R, t, K, estimate_focal)
-    return RefineResult(R, t, K, it, cost, prob.m, J.T @ J)
+        r, JT = prob.linearize(R, t, K, estimate_focal)
+    return RefineResult(R, t, K, it, cost, prob.m, H)
+
+
+_SKEW_E = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
+                    [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
+                    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])  # [e_k]×
 
 
 def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool) -> dict:
@@ -156,19 +182,18 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
             raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
-    # propagate to (C, ω, φ, κ): C = −Rᵀt gives dC/dω = −Rᵀ[t]×, dC/dt = −Rᵀ (left increments);
-    # the angles by central differences of the rotation increment
+    # propagate to (C, ω, φ, κ) for left increments R ← exp([δ]×) R, t ← t + δt:
+    # C = −Rᵀt gives dC/dδ = −Rᵀ[t]×, dC/dt = −Rᵀ; R_cw = Rᵀ gives dR_cw = −R_cw [δ]×, and the angles
+    # ω = atan2(R21, R22), φ = −asin(R20), κ = atan2(R10, R00) of R_cw are differentiated analytically
     D = np.zeros((6, 6))
     tx = np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
     D[:3, :3] = -R.T @ tx
     D[:3, 3:] = -R.T
-    eps = 1e-6
-    for k in range(3):
-        d = np.zeros(3)
-        d[k] = eps
-        da = opk_from_rotation((so3_exp(d) @ R).T) - opk_from_rotation((so3_exp(-d) @ R).T)
-        da = (da + np.pi) % (2 * np.pi) - np.pi
-        D[3:, k] = da / (2 * eps)
+    Rc = R.T
+    dR = -np.einsum("il,klj->kij", Rc, _SKEW_E)          # dR_cw / dδ_k, (3, 3, 3)
+    D[3, :3] = (Rc[2, 2] * dR[:, 2, 1] - Rc[2, 1] * dR[:, 2, 2]) / (Rc[2, 1] ** 2 + Rc[2, 2] ** 2 + 1e-300)
+    D[4, :3] = -dR[:, 2, 0] / max(np.hypot(Rc[2, 1], Rc[2, 2]), 1e-12)
+    D[5, :3] = (Rc[0, 0] * dR[:, 1, 0] - Rc[1, 0] * dR[:, 0, 0]) / (Rc[0, 0] ** 2 + Rc[1, 0] ** 2 + 1e-300)
     cov6 = D @ cov[:6, :6] @ D.T
     sd = np.sqrt(np.maximum(np.diag(cov6), 0.0))
     return {"position_m": sd[:3], "angles_deg": np.degrees(sd[3:]),

@@ -21,14 +21,14 @@ def score_hypotheses(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.n
 
     ``f`` (H,) overrides fx per hypothesis (fy scaled by the same factor).
     """
-    X = lines_3d.reshape(-1, 3)
-    Xc = np.einsum("hij,nj->hni", R, X) + t[:, None, :]            # (H, 2N, 3)
-    z = Xc[..., 2]
+    XT = lines_3d.reshape(-1, 3).T
+    Xc = np.matmul(R, XT) + t[:, :, None]                          # (H, 3, 2N)
+    z = Xc[:, 2]
     zs = np.where(np.abs(z) < 1e-12, 1e-12, z)
     fx = K.fx if f is None else f[:, None]
     fy = K.fy if f is None else f[:, None] * (K.fy / K.fx)
-    u = fx * Xc[..., 0] / zs + K.cx
-    v = fy * Xc[..., 1] / zs + K.cy
+    u = fx * Xc[:, 0] / zs + K.cx
+    v = fy * Xc[:, 1] / zs + K.cy
     a = np.repeat(lines_px[:, 0], 2)
     b = np.repeat(lines_px[:, 1], 2)
     c = np.repeat(lines_px[:, 2], 2)

@@ -95,8 +95,8 @@ def solve_seed(l2: np.ndarray, l3: np.ndarray, K: Intrinsics, initial, opts: Sol
     lines_px = image_lines(l2)
     d = line_residuals(R, t, K, lines_px, l3)
     prob = Problem(lines_px, l3)
-    r, J = prob.linearize(R, t, K, False)
-    std = pose_std(R, t, J.T @ J, float(r @ r), len(r), False)
+    r, JT = prob.linearize(R, t, K, False)
+    std = pose_std(R, t, JT @ JT.T, float(r @ r), len(r), False)
     return PoseResult(rotation=R, translation=t, camera_center=x[:3].copy(), intrinsics=K,
                       residuals_px=pair_rms(d), inliers=np.ones(n, dtype=bool),
                       rms_px=float(np.sqrt(np.mean(d ** 2))), iterations=it, std=std, opk=opk_from_rotation(Rcw),

@@ -45,18 +45,23 @@ class _Data:
         self.lines_px = image_lines(l2)
         self.normals = plane_normals(self.lines_px, K)
         d = l3[:, 1] - l3[:, 0]
-        self.dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
-        self.K_inv = np.linalg.inv(K.K)
+        self.dirs = d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
+        self.K_inv = np.array([[1.0 / K.fx, 0.0, -K.cx / K.fx], [0.0, 1.0 / K.fy, -K.cy / K.fy], [0.0, 0.0, 1.0]])
         self.pnormals = point_normals(p2, self.K_inv)
-        X = np.concatenate([l3.reshape(-1, 3), p3])
-        Xc = X - X.mean(axis=0)
+        X = np.concatenate([l3.reshape(-1, 3), p3]) if self.m else l3.reshape(-1, 3)
+        Xc = X - X.sum(axis=0) / len(X)
         ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max
         self.planarity = float(np.sqrt(max(ev[0], 0.0) / ev[2])) if ev[2] > 0 else 0.0
+        self._all = None
 
     def problem(self, line_mask=None, point_mask=None) -> Problem:
+        if line_mask is None and point_mask is None:
+            if self._all is None:
+                self._all = Problem(self.lines_px, self.l3, self.p2, self.p3, self.K)
+            return self._all
         lm = slice(None) if line_mask is None else line_mask
         pm = slice(None) if point_mask is None else point_mask
-        return Problem(self.lines_px[lm], self.l3[lm], self.p2[pm], self.p3[pm])
+        return Problem(self.lines_px[lm], self.l3[lm], self.p2[pm], self.p3[pm], self.K)
 
     def constraints(self, line_mask=None, point_mask=None, normals=None, pnormals=None):
         lm = slice(None) if line_mask is None else line_mask
@@ -64,6 +69,18 @@ class _Data:
         nr = self.normals if normals is None else normals
         pn = self.pnormals if pnormals is None else pnormals
         return stack_constraints(nr[lm], self.l3[lm], pn[pm], self.p3[pm])
+
+
+class _LazyRng:
+    """np.random.default_rng(seed), created on first use (the fast path never needs it)."""
+
+    def __init__(self, seed: int) -> None:
+        self._seed, self._rng = seed, None
+
+    def __getattr__(self, name):
+        if self._rng is None:
+            self._rng = np.random.default_rng(self._seed)
+        return getattr(self._rng, name)
 
 
 def _in_front(R, t, X) -> bool:
@@ -109,9 +126,11 @@ def _p3l_starts(D: _Data, K: Intrinsics, rng, max_triples: int = 40):
     return [(R[i], t[i], K, "p3l") for i in order]
 
 
-def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_mask=None, point_mask=None):
-    """LM from each start on the (masked) pairs; best (cost, R, t, K, label, iterations) with all points in front."""
+def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_mask=None, point_mask=None,
+                   max_iterations: int | None = None):
+    """LM from each start on the (masked) pairs; best (cost, R, t, K, label, H) with all points in front."""
     prob = D.problem(line_mask, point_mask)
+    max_iterations = opts.max_lm_iterations if max_iterations is None else max_iterations
     best = None
     total_it = 0
     for R, t, K, label in starts:
@@ -119,14 +138,14 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
             continue
         if np.mean(depths(R, t, prob.X) > 0) < 0.5:
             continue
-        res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=opts.max_lm_iterations)
+        res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=max_iterations)
         total_it += res.iterations
         if not _in_front(res.R, res.t, prob.X):
             continue
         if prob.n_points and not _in_front(res.R, res.t, prob.Xp):
             continue
         if best is None or res.cost < best[0]:
-            best = (res.cost, res.R, res.t, res.K, label, res.H)
+            best = (res.cost, res.R, res.t, res.K, label, res.H, res.iterations < max_iterations)
     return best, total_it
 
 
@@ -174,17 +193,21 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         return solve_seed(l2, l3, K, initial, opts)
     check_counts(len(l2), len(p2), estimate_focal)
     D = _Data(l2, l3, p2, p3, K)
-    check_degenerate(l3, p3, D.lines_px)
-    rng = np.random.default_rng(opts.seed)
+    check_degenerate(l3, p3, D.lines_px, D.dirs)
+    rng = _LazyRng(opts.seed)
 
     starts = _linear_starts(D, K, estimate_focal)
     if initial is not None:
         starts.append((initial[0], initial[1], K, "initial"))
     if not starts or D.n < 6:
         starts += _p3l_starts(D, K, rng)
-    best, iters = _refine_starts(D, starts, estimate_focal, opts)
+    # with robust=True a start spoiled by wrong pairs must not cost a full LM: cap the first pass
+    best, iters = _refine_starts(D, starts, estimate_focal, opts, max_iterations=8 if robust else None)
     label = "" if best is None else best[4]
     fits = best is not None and _fits_all(D, best, thr)
+    if fits and not best[6]:  # it fits but stopped at the cap: finish the refinement
+        best, it2 = _refine_starts(D, [(best[1], best[2], best[3], label)], estimate_focal, opts)
+        iters += it2
     if not fits and not estimate_focal and D.n >= 3 and label != "p3l" and not (robust and D.n >= 6):
         # the linear start landed in a poor minimum: try the minimal solver too (no-robust path)
         more, it2 = _refine_starts(D, _p3l_starts(D, K, rng), estimate_focal, opts)
@@ -199,12 +222,13 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         found = _robust.ransac(D, K, thr, estimate_focal, opts, rng, prior=best)
         if found is not None:
             cost, R, t, Kr, line_in, point_in, it_r, H = found
-            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), H), None
+            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), H, True), None
             iters += it_r
     if best is None:
+        check_degenerate(l3, p3, D.lines_px)  # a degenerate configuration explains the failure best
         raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
                               "(check the pairs and the focal length)")
-    _, R, t, Kf, lab, H = best
+    _, R, t, Kf, lab, H, _ = best
     return _result(D, R, t, Kf, H, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal)
 
 
@@ -218,8 +242,8 @@ def _fits_all(D: _Data, best, thr) -> bool:
 
 
 def _pair_distances(D: _Data, R, t, K) -> np.ndarray:
-    from .geometry import line_residuals
-    return line_residuals(R, t, K, D.lines_px, D.l3)
+    """Signed endpoint-to-line distances (N, 2), px."""
+    return D.problem().residuals(R, t, K)[:2 * D.n].reshape(D.n, 2)
 
 
 def _point_errors(D: _Data, R, t, K) -> np.ndarray:
@@ -239,6 +263,7 @@ def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_foca
     std = pose_std(R, t, H, float(np.sum(sq)), m, estimate_focal)
     J_ok = np.all(np.isfinite(std["position_m"]))
     if not J_ok and m > (7 if estimate_focal else 6):
+        check_degenerate(D.l3, D.p3, D.lines_px)
         raise DegenerateConfigurationError(
             "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
             "(e.g. all lines in a plane through the camera, or too few independent directions)")

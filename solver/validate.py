@@ -18,6 +18,8 @@ def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
     if a.ndim != 1 + len(shape_tail) or a.shape[1:] != shape_tail:
         want = ", ".join(map(str, shape_tail))
         raise InvalidInputError(f"{name} must have shape (N, {want}), got {a.shape}")
+    if np.isfinite(a).all():
+        return a
     bad = ~np.isfinite(a.reshape(len(a), int(np.prod(shape_tail)))).all(axis=1)
     if np.any(bad):
         raise InvalidInputError(f"{name} has NaN or infinite values in {int(bad.sum())} entries "
@@ -35,13 +37,18 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
         raise InvalidInputError(f"lines_2d has {len(l2)} lines but lines_3d has {len(l3)}")
     if (points_2d is None) != (points_3d is None):
         raise InvalidInputError("points_2d and points_3d must be given together")
-    p2 = as_array(points_2d if points_2d is not None else np.zeros((0, 2)), (2,), "points_2d")
-    p3 = as_array(points_3d if points_3d is not None else np.zeros((0, 3)), (3,), "points_3d")
+    if points_2d is None:
+        p2, p3 = np.zeros((0, 2)), np.zeros((0, 3))
+    else:
+        p2 = as_array(points_2d, (2,), "points_2d")
+        p3 = as_array(points_3d, (3,), "points_3d")
     if len(p2) != len(p3):
         raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
-    len2 = np.linalg.norm(l2[:, 1] - l2[:, 0], axis=1)
-    len3 = np.linalg.norm(l3[:, 1] - l3[:, 0], axis=1)
-    scale = max(1.0, float(np.max(np.abs(l3)))) if len(l3) else 1.0
+    d2 = l2[:, 1] - l2[:, 0]
+    d3 = l3[:, 1] - l3[:, 0]
+    len2 = np.sqrt(np.einsum("ij,ij->i", d2, d2))
+    len3 = np.sqrt(np.einsum("ij,ij->i", d3, d3))
+    scale = max(1.0, float(np.abs(l3).max())) if len(l3) else 1.0
     if np.any(len2 < 1e-6):
         raise InvalidInputError(f"{int(np.sum(len2 < 1e-6))} image line(s) have zero length "
                                 f"(first: pair {int(np.argmax(len2 < 1e-6))})")
@@ -63,35 +70,39 @@ def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
                                f"{n_lines} lines and {n_points} points")
 
 
-def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.ndarray) -> None:
-    """Reject configurations that cannot fix a pose whatever the camera."""
-    d = lines_3d[:, 1] - lines_3d[:, 0]
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    X = np.concatenate([lines_3d.reshape(-1, 3), points_3d])
-    scale = float(np.sqrt(np.mean(np.sum((X - X.mean(0)) ** 2, axis=1)))) or 1.0
-    if len(points_3d) == 0:
-        # all lines parallel
-        if np.linalg.eigvalsh(d.T @ d)[1] < 1e-12 * len(d):
-            raise DegenerateConfigurationError(f"degenerate configuration: all {len(d)} world lines are parallel")
-        # all lines through one point: least-squares point closest to every line
-        p0 = lines_3d[:, 0]
-        A = len(d) * np.eye(3) - d.T @ d                      # Σ (I − d dᵀ)
-        b = p0.sum(axis=0) - d.T @ np.sum(d * p0, axis=1)     # Σ (I − d dᵀ) p
-        try:
-            p = np.linalg.solve(A, b)
-        except np.linalg.LinAlgError:
-            p = np.linalg.lstsq(A, b, rcond=None)[0]
-        v = lines_3d[:, 0] - p
-        dist = np.linalg.norm(v - (v * d).sum(1, keepdims=True) * d, axis=1)
-        if np.max(dist) < 1e-6 * scale:
-            raise DegenerateConfigurationError(
-                f"degenerate configuration: all {len(d)} world lines pass through one point")
-        # all image lines identical (every 3D line in one plane through the camera centre)
-        if len(lines_px) >= 2:
-            l0 = lines_px[0]
-            dev = lines_px - np.sign(lines_px @ l0)[:, None] * l0
-            same = np.all(np.abs(dev[:, :2]) < 1e-6) and np.all(np.abs(dev[:, 2]) < 1e-3)
-            if same:
-                raise DegenerateConfigurationError(
-                    "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
-                    "the camera centre)")
+def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.ndarray,
+                     dirs: np.ndarray | None = None) -> None:
+    """Reject configurations that cannot fix a pose whatever the camera (DegenerateConfigurationError).
+
+    lines_3d (N, 2, 3), points_3d (M, 3), lines_px (N, 3) unit image lines, dirs (N, 3) unit world directions.
+    """
+    if len(points_3d):
+        return
+    if dirs is None:
+        d = lines_3d[:, 1] - lines_3d[:, 0]
+        dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
+    n = len(dirs)
+    S = dirs.T @ dirs
+    if np.linalg.eigvalsh(S)[1] < 1e-12 * n:
+        raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines are parallel")
+    # all lines through one point: the least-squares point closest to every line
+    p0 = lines_3d[:, 0]
+    A = n * np.eye(3) - S                                   # Σ (I − d dᵀ)
+    b = p0.sum(axis=0) - dirs.T @ np.einsum("ij,ij->i", dirs, p0)
+    try:
+        p = np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        p = np.linalg.lstsq(A, b, rcond=None)[0]
+    v = p0 - p
+    w = v - np.einsum("ij,ij->i", v, dirs)[:, None] * dirs
+    X = lines_3d.reshape(-1, 3)
+    scale = float(np.abs(X - X[0]).max()) or 1.0
+    if float(np.abs(w).max()) < 1e-6 * scale:
+        raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines pass through one point")
+    # all image lines identical (every world line in one plane through the camera centre)
+    l0 = lines_px[0]
+    dev = lines_px - np.sign(lines_px @ l0)[:, None] * l0
+    if np.abs(dev[:, :2]).max() < 1e-6 and np.abs(dev[:, 2]).max() < 1e-3:
+        raise DegenerateConfigurationError(
+            "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
+            "the camera centre)")
