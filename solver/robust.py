@@ -113,11 +113,11 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         k, gen = 3, _hyp_p3l
     if D.n < k + 1:
         return None
-    best_score, best = np.inf, None
+    cands: list = []   # (score, R, t, K, inliers) of the best hypotheses seen
     if prior is not None:
         R0, t0, K0 = prior[1:4]
         sc, inl = score_hypotheses(R0[None], t0[None], K0, D.lines_px, D.l3, thr)
-        best_score, best = sc[0], (R0, t0, K0, inl[0])
+        cands.append((float(sc[0]), R0, t0, K0, inl[0]))
     drawn = 0
     needed = opts.ransac_max_samples
     log_fail = np.log(1.0 - opts.ransac_confidence)
@@ -128,34 +128,68 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         if len(R) == 0:
             continue
         sc, inl = score_hypotheses(R, t, K, D.lines_px, D.l3, thr, f)
-        i = int(np.argmin(sc))
-        if sc[i] < best_score:
-            Ki = K if f is None else K.with_focal(float(f[i]))
-            best_score, best = sc[i], (R[i], t[i], Ki, inl[i])
-        w = best[3].mean() if best is not None else 0.0
+        for i in np.argsort(sc)[:_TOP]:
+            cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i]))
+        cands = _distinct_best(cands)
+        w = cands[0][4].mean()
         if w >= 1.0:
             break
         if w > 0:
             p = w ** k
             needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
+    if not cands:
+        return None
+    # local optimisation of the few best distinct hypotheses; the best MSAC score after refinement wins
+    min_pairs = 6 if estimate_focal else 4
+    best, total_it = None, 0
+    for _, R, t, Kb, inl in cands:
+        out = _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs)
+        if out is None:
+            continue
+        total_it += out[-1]
+        if best is None or out[0] < best[0]:
+            best = out
     if best is None:
         return None
-    R, t, Kb, inl = best
-    min_pairs = 6 if estimate_focal else 4
+    score, res, inl, pin, _ = best
+    return res.cost, res.R, res.t, res.K, inl, pin, total_it, res.H
+
+
+_TOP = 3
+
+
+def _distinct_best(cands):
+    """The ``_TOP`` best-scoring candidates with distinct inlier sets."""
+    cands = sorted(cands, key=lambda c: c[0])
+    out, seen = [], set()
+    for c in cands:
+        key = c[4].tobytes()
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(c)
+        if len(out) == _TOP:
+            break
+    return out
+
+
+def _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs):
+    """LM on the inliers, re-selecting them until stable: (MSAC score, RefineResult, inl, pin, iterations)."""
     total_it = 0
     pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
+    res = None
     for _ in range(4):
         if inl.sum() + pin.sum() < min_pairs:
             return None
-        prob = D.problem(inl, pin)
-        res = refine(prob, R, t, Kb, estimate_focal=estimate_focal, max_iterations=opts.max_lm_iterations)
+        res = refine(D.problem(inl, pin), R, t, Kb, estimate_focal=estimate_focal,
+                     max_iterations=opts.max_lm_iterations)
         total_it += res.iterations
         R, t, Kb = res.R, res.t, res.K
-        _, new_inl = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
+        sc, new_inl = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
         new_pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
         if np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin):
             break
         inl, pin = new_inl[0], new_pin
     if inl.sum() + pin.sum() < min_pairs:
         return None
-    return res.cost, R, t, Kb, inl, pin, total_it, res.H
+    return float(sc[0]), res, inl, pin, total_it

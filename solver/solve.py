@@ -52,6 +52,9 @@ class _Data:
         Xc = X - X.sum(axis=0) / len(X)
         ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max
         self.planarity = float(np.sqrt(max(ev[0], 0.0) / ev[2])) if ev[2] > 0 else 0.0
+        evd = np.linalg.eigvalsh(self.dirs.T @ self.dirs)
+        #: ≈ 0 when every line direction is parallel to one plane (e.g. two families of parallel lines)
+        self.dir_spread = float(evd[0] / evd[2]) if evd[2] > 0 else 0.0
         self._all = None
 
     def problem(self, line_mask=None, point_mask=None) -> Problem:
@@ -199,7 +202,8 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     starts = _linear_starts(D, K, estimate_focal)
     if initial is not None:
         starts.append((initial[0], initial[1], K, "initial"))
-    if not starts or D.n < 6:
+    if not starts or D.n < 6 or (D.dir_spread < 1e-3 and D.planarity > 0.15 and not estimate_focal):
+        # 3–5 lines, no linear start, or directions in one plane (the DLT is then poorly conditioned)
         starts += _p3l_starts(D, K, rng)
     # with robust=True a start spoiled by wrong pairs must not cost a full LM: cap the first pass
     best, iters = _refine_starts(D, starts, estimate_focal, opts, max_iterations=8 if robust else None)
