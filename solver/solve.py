@@ -56,6 +56,17 @@ class _Data:
         #: ≈ 0 when every line direction is parallel to one plane (e.g. two families of parallel lines)
         self.dir_spread = float(evd[0] / evd[2]) if evd[2] > 0 else 0.0
         self._all = None
+        self._err_key, self._err = None, None
+
+    def errors(self, R, t, K) -> tuple[np.ndarray, np.ndarray]:
+        """Signed endpoint-to-line distances (N, 2) and point reprojection errors (M,), px (last call cached)."""
+        key = self._err_key
+        if key is None or key[0] is not R or key[1] is not t or key[2] != K:  # holds R, t: ids stay unique
+            r = self.problem().residuals(R, t, K)
+            d = r[:2 * self.n].reshape(self.n, 2)
+            pe = np.hypot(r[2 * self.n::2], r[2 * self.n + 1::2]) if self.m else np.zeros(0)
+            self._err_key, self._err = (R, t, K), (d, pe)
+        return self._err
 
     def problem(self, line_mask=None, point_mask=None) -> Problem:
         if line_mask is None and point_mask is None:
@@ -237,30 +248,13 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
 
 
 def _fits_all(D: _Data, best, thr) -> bool:
-    _, R, t, K = best[:4]
-    d = _pair_distances(D, R, t, K)
-    ok = bool(np.all(pair_rms(d) <= thr))
-    if D.m:
-        ok = ok and bool(np.all(_point_errors(D, R, t, K) <= thr))
-    return ok
-
-
-def _pair_distances(D: _Data, R, t, K) -> np.ndarray:
-    """Signed endpoint-to-line distances (N, 2), px."""
-    return D.problem().residuals(R, t, K)[:2 * D.n].reshape(D.n, 2)
-
-
-def _point_errors(D: _Data, R, t, K) -> np.ndarray:
-    from .geometry import project_points
-    if not D.m:
-        return np.zeros(0)
-    return np.linalg.norm(project_points(R, t, K, D.p3) - D.p2, axis=1)
+    d, pe = D.errors(*best[1:4])
+    return bool(np.all(pair_rms(d) <= thr)) and bool(np.all(pe <= thr))
 
 
 def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
-    d = _pair_distances(D, R, t, K)
+    d, pe = D.errors(R, t, K)
     res = pair_rms(d)
-    pe = _point_errors(D, R, t, K)
     sq = np.concatenate([(d[line_in] ** 2).ravel(), pe[point_in] ** 2])
     rms = float(np.sqrt(np.mean(sq))) if len(sq) else 0.0
     m = len(sq)

@@ -41,3 +41,25 @@ def test_so3_exp_log_round_trip():
     for _ in range(100):
         R = random_rotation(rng)
         assert np.allclose(so3_exp(so3_log(R)), R, atol=1e-9)
+
+
+def test_std_propagation_matches_finite_differences():
+    """The analytic (C, ω, φ, κ) Jacobian behind PoseResult.std equals a numerical one."""
+    from solver.geometry import camera_center
+    from solver.refine import pose_std
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        R, t = random_rotation(rng), rng.normal(size=3) * 5
+        H = np.diag(rng.uniform(1.0, 5.0, 6))
+        std = pose_std(R, t, H, ssr=10.0, m=16, estimate_focal=False)
+        cov = 10.0 / 10 * np.linalg.inv(H)
+        D = np.zeros((6, 6))
+        for k in range(6):
+            d = np.zeros(6)
+            d[k] = 1e-7
+            R2, t2 = so3_exp(d[:3]) @ R, t + d[3:]
+            D[:3, k] = (camera_center(R2, t2) - camera_center(R, t)) / 1e-7
+            D[3:, k] = (opk_from_rotation(R2.T) - opk_from_rotation(R.T)) / 1e-7
+        sd = np.sqrt(np.diag(D @ cov @ D.T))
+        assert np.allclose(std["position_m"], sd[:3], rtol=1e-4)
+        assert np.allclose(std["angles_deg"], np.degrees(sd[3:]), rtol=1e-4)
