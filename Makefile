@@ -23,7 +23,7 @@ demo: $(VENV)/.installed
 	fi
 	@echo
 	@echo "LinePose demo output:"
-	@echo "  extension zip:        $$(ls dist/linepose-*.zip)"
+	@echo "  extension zip:        $(CURDIR)/$$(ls dist/linepose-*.zip)"
 	@echo "  solved camera scene:  $(CURDIR)/$(OUT)/sample_camera.blend"
 	@if [ -f $(OUT)/sample_textured.blend ]; then \
 		echo "  textured scene:       $(CURDIR)/$(OUT)/sample_textured.blend"; \

@@ -25,10 +25,11 @@ if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
 _USER_DIR = tempfile.mkdtemp(prefix="linepose-blender-user-")
-os.environ["BLENDER_USER_RESOURCES"] = _USER_DIR
-for _var, _sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
-                   ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
-    os.environ[_var] = os.path.join(_USER_DIR, _sub)
+if "bpy" not in sys.modules:  # (inside a running Blender the folders are fixed already: leave them alone)
+    os.environ["BLENDER_USER_RESOURCES"] = _USER_DIR
+    for _var, _sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                       ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
+        os.environ[_var] = os.path.join(_USER_DIR, _sub)
 
 ADDON_MODULE = "bl_ext.user_default.linepose"
 

@@ -23,7 +23,10 @@ def test_installed_as_user_default_extension(linepose):
     assert linepose.__name__ == ADDON_MODULE
     assert ADDON_MODULE in bpy.context.preferences.addons
     path = os.path.realpath(linepose.__file__)
-    assert path.startswith(os.path.realpath(os.environ["BLENDER_USER_EXTENSIONS"]))
+    repo = bpy.context.preferences.extensions.repos["User Default"]
+    assert path.startswith(os.path.realpath(repo.directory) + os.sep)
+    if "BLENDER_USER_EXTENSIONS" in os.environ:  # the tests' own temporary user folder, not the user's
+        assert path.startswith(os.path.realpath(os.environ["BLENDER_USER_EXTENSIONS"]))
     assert f"{ADDON_MODULE}.solver" in sys.modules
     assert f"{ADDON_MODULE}.linepose_addon.properties" in sys.modules
 
