@@ -242,30 +242,30 @@ def _index_of(collection, uid: int) -> int:
     return -1
 
 
+def _remove_line(photo, kind: str, uid: int) -> None:
+    """Remove the line ``uid`` of ``photo.lines_<kind>`` (kind "2d" / "3d") and every pair using it."""
+    lines = getattr(photo, f"lines_{kind}")
+    i = _index_of(lines, uid)
+    if i < 0:
+        raise LinePoseError(f"No {kind.upper()} line with uid {uid}")
+    key = f"line_{kind}_uid"
+    for k in reversed(range(len(photo.pairs))):
+        if getattr(photo.pairs[k], key) == uid:
+            photo.pairs.remove(k)
+    lines.remove(i)
+    active = f"active_line_{kind}_index"
+    setattr(photo, active, min(getattr(photo, active), max(len(lines) - 1, 0)))
+    photo.active_pair_index = min(photo.active_pair_index, max(len(photo.pairs) - 1, 0))
+
+
 def remove_line_3d(photo, uid: int) -> None:
     """Remove a 3D line and every pair using it."""
-    i = _index_of(photo.lines_3d, uid)
-    if i < 0:
-        raise LinePoseError(f"No 3D line with uid {uid}")
-    for k in reversed(range(len(photo.pairs))):
-        if photo.pairs[k].line_3d_uid == uid:
-            photo.pairs.remove(k)
-    photo.lines_3d.remove(i)
-    photo.active_line_3d_index = min(photo.active_line_3d_index, max(len(photo.lines_3d) - 1, 0))
-    photo.active_pair_index = min(photo.active_pair_index, max(len(photo.pairs) - 1, 0))
+    _remove_line(photo, "3d", uid)
 
 
 def remove_line_2d(photo, uid: int) -> None:
     """Remove a 2D line and every pair using it."""
-    i = _index_of(photo.lines_2d, uid)
-    if i < 0:
-        raise LinePoseError(f"No 2D line with uid {uid}")
-    for k in reversed(range(len(photo.pairs))):
-        if photo.pairs[k].line_2d_uid == uid:
-            photo.pairs.remove(k)
-    photo.lines_2d.remove(i)
-    photo.active_line_2d_index = min(photo.active_line_2d_index, max(len(photo.lines_2d) - 1, 0))
-    photo.active_pair_index = min(photo.active_pair_index, max(len(photo.pairs) - 1, 0))
+    _remove_line(photo, "2d", uid)
 
 
 # --- pairs ---------------------------------------------------------------------------------------------------

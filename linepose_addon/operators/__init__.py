@@ -17,8 +17,15 @@ def report_error(op, exc) -> set:
     return {'CANCELLED'}
 
 
-def poll_photo(cls, context, *, need_image=True):
-    """The active photo, or None after setting the poll message that explains why."""
+def has_enabled_pairs(photo) -> bool:
+    return any(p.enabled for p in photo.pairs)
+
+
+def poll_photo(cls, context, *, need_image=True, require=None):
+    """The active photo, or None after setting the poll message that explains why.
+
+    ``require``: optional ``(predicate(photo) -> bool, message)`` the photo must also satisfy.
+    """
     scene = getattr(context, "scene", None)
     if scene is None or not hasattr(scene, "linepose"):
         cls.poll_message_set("No scene")
@@ -30,4 +37,34 @@ def poll_photo(cls, context, *, need_image=True):
     if need_image and photo.image is None:
         cls.poll_message_set("The active photo has no image")
         return None
+    if require is not None and not require[0](photo):
+        cls.poll_message_set(require[1])
+        return None
     return photo
+
+
+_ACTIVE = {
+    "lines_2d": ("active_line_2d_index", "No active 2D line: draw or select a line on the photo"),
+    "lines_3d": ("active_line_3d_index", "No active 3D line: add lines from mesh edges in Edit Mode"),
+    "pairs": ("active_pair_index", "No active pair"),
+}
+
+
+def active_item(photo, collection: str):
+    """The active item of ``photo.<collection>`` ("lines_2d", "lines_3d" or "pairs"), or None."""
+    items = getattr(photo, collection)
+    i = getattr(photo, _ACTIVE[collection][0])
+    return items[i] if 0 <= i < len(items) else None
+
+
+def poll_active(cls, context, *collections) -> bool:
+    """True if there is an active photo with an active item in each of ``collections``; otherwise sets the
+    poll message saying what is missing."""
+    photo = poll_photo(cls, context, need_image=False)
+    if photo is None:
+        return False
+    for name in collections:
+        if active_item(photo, name) is None:
+            cls.poll_message_set(_ACTIVE[name][1])
+            return False
+    return True

@@ -18,13 +18,8 @@ class LINEPOSE_OT_create_camera(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context)
-        if photo is None:
-            return False
-        if not photo.solved:
-            cls.poll_message_set("The photo is not solved yet: solve it first")
-            return False
-        return True
+        return poll_photo(cls, context, require=(lambda p: p.solved,
+                                                 "The photo is not solved yet: solve it first")) is not None
 
     def execute(self, context):
         photo = headless.active_photo(context)
@@ -45,13 +40,8 @@ class LINEPOSE_OT_look_through(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context)
-        if photo is None:
-            return False
-        if photo.camera is None:
-            cls.poll_message_set("The photo has no camera yet: solve it and create the camera")
-            return False
-        return True
+        return poll_photo(cls, context, require=(
+            lambda p: p.camera is not None, "The photo has no camera yet: solve it and create the camera")) is not None
 
     def execute(self, context):
         scene = context.scene

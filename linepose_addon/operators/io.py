@@ -6,7 +6,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import headless
-from . import USER_ERRORS, poll_photo, report_error
+from . import USER_ERRORS, has_enabled_pairs, poll_photo, report_error
 
 
 class LINEPOSE_OT_import_pairs(bpy.types.Operator, ImportHelper):
@@ -51,13 +51,8 @@ class LINEPOSE_OT_export_pairs(bpy.types.Operator, ExportHelper):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context)
-        if photo is None:
-            return False
-        if not any(p.enabled for p in photo.pairs):
-            cls.poll_message_set("The photo has no enabled pairs to export")
-            return False
-        return True
+        return poll_photo(cls, context, require=(
+            has_enabled_pairs, "The photo has no enabled pairs to export")) is not None
 
     def execute(self, context):
         try:

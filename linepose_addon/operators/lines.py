@@ -4,7 +4,7 @@
 import bpy
 
 from .. import headless
-from . import USER_ERRORS, poll_photo, report_error
+from . import USER_ERRORS, active_item, poll_active, poll_photo, report_error
 
 
 class LINEPOSE_OT_add_lines_3d(bpy.types.Operator):
@@ -37,56 +37,38 @@ class LINEPOSE_OT_add_lines_3d(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class LINEPOSE_OT_remove_line_3d(bpy.types.Operator):
+class _RemoveLine:
+    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    kind = ""  # "2d" / "3d"
+
+    @classmethod
+    def poll(cls, context):
+        return poll_active(cls, context, f"lines_{cls.kind}")
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        uid = active_item(photo, f"lines_{self.kind}").uid
+        try:
+            getattr(headless, f"remove_line_{self.kind}")(photo, uid)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_remove_line_3d(_RemoveLine, bpy.types.Operator):
     """Remove the active 3D line and its pairs"""
 
     bl_idname = "linepose.remove_line_3d"
     bl_label = "Remove 3D Line"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
-
-    @classmethod
-    def poll(cls, context):
-        photo = poll_photo(cls, context, need_image=False)
-        if photo is None:
-            return False
-        if not 0 <= photo.active_line_3d_index < len(photo.lines_3d):
-            cls.poll_message_set("No active 3D line")
-            return False
-        return True
-
-    def execute(self, context):
-        photo = headless.active_photo(context)
-        try:
-            headless.remove_line_3d(photo, photo.lines_3d[photo.active_line_3d_index].uid)
-        except USER_ERRORS as exc:
-            return report_error(self, exc)
-        return {'FINISHED'}
+    kind = "3d"
 
 
-class LINEPOSE_OT_remove_line_2d(bpy.types.Operator):
+class LINEPOSE_OT_remove_line_2d(_RemoveLine, bpy.types.Operator):
     """Remove the active 2D line and its pairs"""
 
     bl_idname = "linepose.remove_line_2d"
     bl_label = "Remove 2D Line"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
-
-    @classmethod
-    def poll(cls, context):
-        photo = poll_photo(cls, context, need_image=False)
-        if photo is None:
-            return False
-        if not 0 <= photo.active_line_2d_index < len(photo.lines_2d):
-            cls.poll_message_set("No active 2D line")
-            return False
-        return True
-
-    def execute(self, context):
-        photo = headless.active_photo(context)
-        try:
-            headless.remove_line_2d(photo, photo.lines_2d[photo.active_line_2d_index].uid)
-        except USER_ERRORS as exc:
-            return report_error(self, exc)
-        return {'FINISHED'}
+    kind = "2d"
 
 
 CLASSES = (LINEPOSE_OT_add_lines_3d, LINEPOSE_OT_remove_line_3d, LINEPOSE_OT_remove_line_2d)

@@ -4,7 +4,7 @@
 import bpy
 
 from .. import headless
-from . import USER_ERRORS, poll_photo, report_error
+from . import USER_ERRORS, active_item, poll_active, report_error
 
 
 class LINEPOSE_OT_pair(bpy.types.Operator):
@@ -16,21 +16,12 @@ class LINEPOSE_OT_pair(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context, need_image=False)
-        if photo is None:
-            return False
-        if not 0 <= photo.active_line_2d_index < len(photo.lines_2d):
-            cls.poll_message_set("No active 2D line: draw or select a line on the photo")
-            return False
-        if not 0 <= photo.active_line_3d_index < len(photo.lines_3d):
-            cls.poll_message_set("No active 3D line: add lines from mesh edges in Edit Mode")
-            return False
-        return True
+        return poll_active(cls, context, "lines_2d", "lines_3d")
 
     def execute(self, context):
         photo = headless.active_photo(context)
-        a = photo.lines_2d[photo.active_line_2d_index].uid
-        b = photo.lines_3d[photo.active_line_3d_index].uid
+        a = active_item(photo, "lines_2d").uid
+        b = active_item(photo, "lines_3d").uid
         try:
             headless.pair_lines(photo, a, b)
         except USER_ERRORS as exc:
@@ -48,13 +39,7 @@ class LINEPOSE_OT_unpair(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context, need_image=False)
-        if photo is None:
-            return False
-        if not 0 <= photo.active_pair_index < len(photo.pairs):
-            cls.poll_message_set("No active pair")
-            return False
-        return True
+        return poll_active(cls, context, "pairs")
 
     def execute(self, context):
         try:

@@ -5,7 +5,7 @@ import bpy
 from bpy.props import BoolProperty
 
 from .. import headless
-from . import USER_ERRORS, poll_photo, report_error
+from . import USER_ERRORS, has_enabled_pairs, poll_photo, report_error
 
 
 class LINEPOSE_OT_solve(bpy.types.Operator):
@@ -20,13 +20,8 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        photo = poll_photo(cls, context)
-        if photo is None:
-            return False
-        if not any(p.enabled for p in photo.pairs):
-            cls.poll_message_set("No enabled pairs: pair 2D lines with 3D lines first")
-            return False
-        return True
+        return poll_photo(cls, context, require=(
+            has_enabled_pairs, "No enabled pairs: pair 2D lines with 3D lines first")) is not None
 
     def execute(self, context):
         scene = context.scene

@@ -116,4 +116,4 @@ def test_malformed_json(sample, tmp_path):
     other = os.path.join(str(tmp_path), "other.json")
     with open(other, "w") as fh:
         json.dump(data, fh)
-    _fails(bpy.ops.linepose.import_pairs, "640x720", filepath=other)
+    _fails(bpy.ops.linepose.import_pairs, f"for a 640x{data['image']['height']} image", filepath=other)

@@ -85,7 +85,8 @@ def test_save_reload_keeps_everything(linepose, tmp_path):
     after = rna_snapshot(bpy.context.scene.linepose)
     assert after == before
     photos = bpy.context.scene.linepose.photos
-    assert len(photos) == 2 and len(photos[0].lines_2d) == len(photos[0].lines_3d) == len(photos[0].pairs) == 16
+    n = truth["n_pairs"]
+    assert len(photos) == 2 and len(photos[0].lines_2d) == len(photos[0].lines_3d) == len(photos[0].pairs) == n
     assert photos[0].camera.name != photos[1].camera.name
     assert all(p.solved for p in photos)
 
@@ -95,7 +96,7 @@ def test_export_then_import_round_trip(linepose, tmp_path):
     out = os.path.join(str(tmp_path), "exported.json")
     assert bpy.ops.linepose.export_pairs(filepath=out) == {'FINISHED'}
     data = load_json(out)
-    assert data["format"] == "linepose-pairs/1" and len(data["pairs"]) == 16
+    assert data["format"] == "linepose-pairs/1" and len(data["pairs"]) == truth["n_pairs"]
     assert os.path.normpath(os.path.join(os.path.dirname(out), data["image"]["path"])) == \
         os.path.normpath(os.path.join(d, "photo.jpg"))
     assert abs(data["intrinsics"]["fx"] - truth["intrinsics"]["fx"]) < 1e-3
