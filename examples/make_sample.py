@@ -34,8 +34,8 @@ import numpy as np
 from mathutils import Matrix, Vector
 from mathutils.bvhtree import BVHTree
 
-WIDTH, HEIGHT = 960, 720
-LENS_MM, SENSOR_MM = 30.0, 36.0
+WIDTH, HEIGHT = 1280, 960
+LENS_MM, SENSOR_MM = 967.74 * 36.0 / 1280.0, 36.0  # fx = 967.74 px, the seed paper's camera
 TEX_SIZE = 1024
 
 # Building placement (object -> world): rotated about Z, moved off the origin.
@@ -82,34 +82,91 @@ def _box(x0, x1, y0, y1, z0, z1, skip=()):
     return v, [f for name, f in faces.items() if name not in skip]
 
 
+# walls of the house body, each seen from outside: (corner at ground level, direction to the right, width,
+# windows (s0, s1, z0, z1) in metres along the wall / up, gable apex or None)
+Z_BREAKS = (0.0, 1.0, 2.2, 3.2, 4.4, 5.0)
+WALLS = (
+    ((-4, -3, 0), (1, 0, 0), 8.0, ((0.8, 2.0, 3.2, 4.4), (3.4, 4.6, 3.2, 4.4), (6.0, 7.2, 3.2, 4.4),
+                                   (0.8, 2.0, 1.0, 2.2), (6.0, 7.2, 1.0, 2.2)), False),   # front (-Y)
+    ((4, -3, 0), (0, 1, 0), 6.0, ((1.2, 2.4, 1.0, 2.2), (3.6, 4.8, 1.0, 2.2), (1.2, 2.4, 3.2, 4.4),
+                                  (3.6, 4.8, 3.2, 4.4)), True),                          # right (+X)
+    ((4, 3, 0), (-1, 0, 0), 8.0, (), False),                                             # back (+Y)
+    ((-4, 3, 0), (0, -1, 0), 6.0, ((1.5, 2.7, 1.0, 2.2), (3.3, 4.5, 3.2, 4.4)), True),    # left (-X)
+)
+WALL_HEIGHT, RIDGE_HEIGHT, RECESS = 5.0, 7.5, 0.2
+
+
 def _building_mesh():
-    verts, faces = [], []
+    """House body with recessed windows, gable roof, a porch (hides part of the facade) and a chimney."""
+    import bmesh
 
-    def add(vs, fs):
-        base = len(verts)
-        verts.extend(vs)
-        faces.extend(tuple(base + i for i in f) for f in fs)
+    bm = bmesh.new()
 
-    # body + gable roof, one closed shell without the floor. Front wall at y = -3 faces -Y.
-    body = [(-4, -3, 0), (4, -3, 0), (4, 3, 0), (-4, 3, 0),
-            (-4, -3, 5), (4, -3, 5), (4, 3, 5), (-4, 3, 5),
-            (-4, 0, 7.5), (4, 0, 7.5)]
-    body_faces = [(0, 1, 5, 4),          # front wall
-                  (2, 3, 7, 6),          # back wall
-                  (1, 2, 6, 9, 5),       # right gable wall (+X)
-                  (3, 0, 4, 8, 7),       # left gable wall (-X)
-                  (4, 5, 9, 8),          # front roof
-                  (6, 7, 8, 9)]          # back roof
-    add(body, body_faces)
+    def face(points, want_normal):
+        pts = [Vector(p) for p in points]
+        n = Vector((0.0, 0.0, 0.0))
+        for a, b in zip(pts, pts[1:] + pts[:1]):  # Newell's normal
+            n += Vector(((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y)))
+        if n.dot(Vector(want_normal)) < 0:
+            pts.reverse()
+        bm.faces.new([bm.verts.new(p) for p in pts])
+
+    up = Vector((0, 0, 1))
+    eaves = {}
+    for origin, right, width, windows, gable in WALLS:
+        O, e = Vector(origin), Vector(right)
+        n = e.cross(up)
+
+        def at(s, z, depth=0.0, O=O, e=e, n=n):
+            return O + e * s + up * z - n * depth
+
+        s_breaks = sorted({0.0, width, *[w[0] for w in windows], *[w[1] for w in windows]})
+        eaves[tuple(origin)] = [at(s, WALL_HEIGHT) for s in s_breaks]
+        for s0, s1 in zip(s_breaks, s_breaks[1:]):
+            for z0, z1 in zip(Z_BREAKS, Z_BREAKS[1:]):
+                inside = any(w[0] <= s0 and s1 <= w[1] and w[2] <= z0 and z1 <= w[3] for w in windows)
+                if not inside:
+                    face([at(s0, z0), at(s1, z0), at(s1, z1), at(s0, z1)], n)
+        for s0, s1, z0, z1 in windows:
+            face([at(s0, z0, RECESS), at(s1, z0, RECESS), at(s1, z1, RECESS), at(s0, z1, RECESS)], n)
+            face([at(s0, z0), at(s1, z0), at(s1, z0, RECESS), at(s0, z0, RECESS)], up)        # sill
+            face([at(s0, z1), at(s1, z1), at(s1, z1, RECESS), at(s0, z1, RECESS)], -up)       # lintel
+            face([at(s0, z0), at(s0, z1), at(s0, z1, RECESS), at(s0, z0, RECESS)], e)         # left reveal
+            face([at(s1, z0), at(s1, z1), at(s1, z1, RECESS), at(s1, z0, RECESS)], -e)        # right reveal
+        if gable:
+            face([at(s, WALL_HEIGHT) for s in s_breaks] + [at(width / 2, RIDGE_HEIGHT)], n)
+    front_eave = eaves[(-4, -3, 0)]
+    face(front_eave + [Vector((4, 0, RIDGE_HEIGHT)), Vector((-4, 0, RIDGE_HEIGHT))], (0, -2.5, 3))
+    face(eaves[(4, 3, 0)] + [Vector((-4, 0, RIDGE_HEIGHT)), Vector((4, 0, RIDGE_HEIGHT))], (0, 2.5, 3))
     # porch in front of the door: open at the back (against the wall) and at the bottom
-    add(*_box(-1.6, 1.4, -5.2, -3.0, 0.0, 2.8, skip=("back", "bottom")))
-    # chimney through the back roof
-    add(*_box(1.8, 2.7, 0.6, 1.5, 5.5, 8.6, skip=("bottom",)))
+    for vs, fs in (_box(-1.6, 1.4, -5.2, -3.0, 0.0, 2.8, skip=("back", "bottom")),
+                   _box(1.8, 2.7, 0.6, 1.5, 5.5, 8.6, skip=("bottom",))):   # and a chimney
+        base = [bm.verts.new(v) for v in vs]
+        for f in fs:
+            bm.faces.new([base[i] for i in f])
+    bmesh.ops.remove_doubles(bm, verts=bm.verts, dist=1e-5)
     me = bpy.data.meshes.new("Building")
-    me.from_pydata(verts, [], faces)
+    bm.to_mesh(me)
+    bm.free()
     me.validate()
     me.update()
     return me
+
+
+def feature_edges(me, min_angle_deg=20.0):
+    """Indices of the edges a user could see as lines: boundary edges and edges between faces that meet at
+    more than ``min_angle_deg`` (not the edges that merely split a flat wall)."""
+    normals = {}
+    for p in me.polygons:
+        for k in p.edge_keys:
+            normals.setdefault(k, []).append(p.normal.copy())
+    cos_max = math.cos(math.radians(min_angle_deg))
+    out = []
+    for e in me.edges:
+        ns = normals.get(e.key, [])
+        if len(ns) != 2 or ns[0].dot(ns[1]) < cos_max:
+            out.append(e.index)
+    return out
 
 
 def _object_matrix():
@@ -140,17 +197,18 @@ def make_texture(size, rng):
     """(size, size, 3) sRGB texture in [0, 1], row 0 = bottom (Blender image order): blocks with mortar,
     per-block colours and a slow colour drift, so misregistration by a few texels shows in the PSNR."""
     y, x = np.mgrid[0:size, 0:size].astype(np.float64)
-    row_h = size / 64.0
-    brick_w = size / 25.0
+    n_rows = 40
+    row_h = size / n_rows
+    brick_w = size / 16.0
     row = np.floor(y / row_h)
     xs = x + (row % 2) * brick_w * 0.5
     col = np.floor(xs / brick_w)
     n_cols = int(size / brick_w) + 2
     palette = np.array([[0.62, 0.30, 0.22], [0.70, 0.42, 0.28], [0.52, 0.26, 0.20],
                         [0.80, 0.70, 0.52], [0.45, 0.48, 0.55], [0.66, 0.55, 0.36]])
-    idx = rng.integers(0, len(palette), size=(64 + 1, n_cols + 1))
-    jitter = rng.uniform(-0.07, 0.07, size=(64 + 1, n_cols + 1, 3))
-    ri = row.astype(int).clip(0, 64)
+    idx = rng.integers(0, len(palette), size=(n_rows + 1, n_cols + 1))
+    jitter = rng.uniform(-0.07, 0.07, size=(n_rows + 1, n_cols + 1, 3))
+    ri = row.astype(int).clip(0, n_rows)
     ci = col.astype(int).clip(0, n_cols)
     img = palette[idx[ri, ci]] + jitter[ri, ci]
     drift = 0.08 * np.stack([np.sin(2 * np.pi * x / size * 1.5), np.cos(2 * np.pi * y / size * 2.0),
@@ -158,7 +216,7 @@ def make_texture(size, rng):
     img = img + drift
     fy = (y % row_h) / row_h
     fx = (xs % brick_w) / brick_w
-    mortar = (fy < 0.12) | (fx < 0.05)
+    mortar = (fy < 0.12) | (fx < 0.06)
     img[mortar] = (0.86, 0.84, 0.80)
     return np.clip(img, 0.0, 1.0)
 
@@ -244,14 +302,19 @@ def _scene_bvh(objects):
     return BVHTree.FromPolygons(verts, polys, epsilon=0.0)
 
 
-def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples=80):
-    """Image/world line pairs from the object's edges seen by the camera (see module docstring)."""
+def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples=80, world="edge"):
+    """Image/world line pairs from the object's edges seen by the camera (see module docstring).
+
+    ``world="edge"``: the world line is the whole mesh edge (what picking the edge in Edit Mode gives);
+    ``"visible"``: only the piece of it the camera sees (as picking two points on it would give).
+    """
     R, t = pose_of(M_cam)
     C = np.array(M_cam.translation)
     bvh = _scene_bvh(occluders)
     Mw = obj.matrix_world
     pairs = []
-    for e in obj.data.edges:
+    for ei in feature_edges(obj.data):
+        e = obj.data.edges[ei]
         A = np.array(Mw @ obj.data.vertices[e.vertices[0]].co)
         B = np.array(Mw @ obj.data.vertices[e.vertices[1]].co)
         s = np.linspace(0.02, 0.98, n_samples)
@@ -289,6 +352,8 @@ def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples
         ends = np.stack([A + u0 * (B - A), A + u1 * (B - A)])
         img, _ = project(R, t, K, ends)
         img = img + rng.normal(0.0, noise_px, size=img.shape)
+        if world == "visible":
+            A, B = A + s0 * (B - A), A + s1 * (B - A)
         pairs.append({"image": img.round(3).tolist(), "world": [A.round(6).tolist(), B.round(6).tolist()]})
     return pairs
 

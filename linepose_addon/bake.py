@@ -63,8 +63,16 @@ class BakeResult:
 
 
 def srgb_encode(c: np.ndarray) -> np.ndarray:
-    c = np.clip(c, 0.0, 1.0)
-    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    """Scene-linear -> sRGB-encoded, clipped to [0, 1] (same dtype as the input when it is float32)."""
+    c = np.clip(np.asarray(c), 0.0, 1.0)
+    dt = np.dtype(np.float32) if c.dtype == np.float32 else np.dtype(np.float64)
+    c = c.astype(dt, copy=False)
+    hi = np.power(c, dt.type(1.0 / 2.4))
+    hi *= dt.type(1.055)
+    hi -= dt.type(0.055)
+    low = c <= 0.0031308
+    hi[low] = c[low] * dt.type(12.92)
+    return hi
 
 
 def srgb_decode(c: np.ndarray) -> np.ndarray:
@@ -166,20 +174,13 @@ def _bake_material(groups, target):
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
-    color, cover = blend_nodes(nt, groups)
-    S = (SENTINEL,) * 3
-    sub = nt.nodes.new("ShaderNodeVectorMath")
-    sub.operation = 'SUBTRACT'
-    nt.links.new(color, sub.inputs[0])
-    sub.inputs[1].default_value = S
-    sc = nt.nodes.new("ShaderNodeVectorMath")
-    sc.operation = 'SCALE'
-    nt.links.new(sub.outputs[0], sc.inputs[0])
-    nt.links.new(cover, sc.inputs["Scale"])
+    color, uncovered = blend_nodes(nt, groups)
+    # colour + uncovered · SENTINEL: > SENTINEL/2 exactly where no photo sees the texel
     add = nt.nodes.new("ShaderNodeVectorMath")
-    add.operation = 'ADD'
-    nt.links.new(sc.outputs[0], add.inputs[0])
-    add.inputs[1].default_value = S
+    add.operation = 'MULTIPLY_ADD'
+    nt.links.new(uncovered, add.inputs[0])
+    add.inputs[1].default_value = (SENTINEL,) * 3
+    nt.links.new(color, add.inputs[2])
     em = nt.nodes.new("ShaderNodeEmission")
     em.inputs["Strength"].default_value = 1.0
     nt.links.new(add.outputs[0], em.inputs["Color"])
@@ -244,7 +245,10 @@ def _save_png(name: str, rgb_srgb: np.ndarray, path: str) -> bpy.types.Image:
         img = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=False)
     img.colorspace_settings.name = 'sRGB'
     px = np.ones((h, w, 4), dtype=np.float32)
-    px[..., :3] = np.round(np.clip(rgb_srgb, 0, 1) * 255.0) / 255.0
+    q = np.clip(rgb_srgb, 0, 1).astype(np.float32) * np.float32(255.0)
+    np.round(q, out=q)
+    q *= np.float32(1.0 / 255.0)
+    px[..., :3] = q
     img.pixels.foreach_set(px.ravel())
     img.filepath_raw = path
     img.file_format = 'PNG'
@@ -321,11 +325,12 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
 
     px = px.reshape(size, size, 4)
     rgb = px[..., :3]
-    uncovered = rgb.max(axis=-1) > SENTINEL * 0.5
+    uncovered = rgb[..., 0] > SENTINEL * 0.5
     islands = uv_island_mask(obj, uv_map, size)
     covered = islands & ~uncovered
     fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64))
-    linear = np.where(uncovered[..., None], fill_lin[None, None, :], np.clip(rgb, 0.0, None)).astype(np.float32)
+    linear = np.maximum(rgb, 0.0)
+    linear[uncovered] = fill_lin.astype(np.float32)
     stem = os.path.splitext(os.path.basename(out_path))[0]
     image = _save_png(stem, srgb_encode(linear), out_path)
     image.filepath = out_path

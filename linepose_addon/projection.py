@@ -400,10 +400,34 @@ def _group_interface(ng):
     ng.interface.new_socket("Weight", in_out='OUTPUT', socket_type='NodeSocketFloat')
 
 
+def _view_parts(view: PhotoView, depsgraph=None):
+    """Split the world->clip matrix into the rigid view transform and the perspective coefficients.
+
+    Returns (V (4, 4) world->camera-local, (ax, bx, ay, by)) with ``u = ax·X/Z + bx``, ``v = ay·Y/Z + by`` for
+    camera-local (X, Y, Z) (Z < 0 in front). ProjectionError if the camera model is not a plain perspective.
+    """
+    V = np.array(view.camera.matrix_world.normalized().inverted(), dtype=np.float64)
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    w, h = view.size
+    Pm = np.array(view.camera.calc_matrix_camera(depsgraph, x=w, y=h, scale_x=1.0, scale_y=1.0), dtype=np.float64)
+    if (abs(Pm[0, 1]) > 1e-6 or abs(Pm[0, 3]) > 1e-6 or abs(Pm[1, 0]) > 1e-6 or abs(Pm[1, 3]) > 1e-6
+            or abs(Pm[3, 2] + 1.0) > 1e-6 or np.abs(Pm[3, [0, 1, 3]]).max() > 1e-6):
+        raise ProjectionError(f"Camera '{view.camera.name}' is not a plain perspective camera")
+    # x_clip / w = (p00 X + p02 Z) / (-Z) = -p00 X/Z - p02 ; u = (x_clip/w + 1) / 2
+    return V, (-0.5 * Pm[0, 0], 0.5 * (1.0 - Pm[0, 2]), -0.5 * Pm[1, 1], 0.5 * (1.0 - Pm[1, 2]))
+
+
 def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
-                     opts: ProjectionOptions | None = None) -> bpy.types.ShaderNodeTree:
+                     opts: ProjectionOptions | None = None, *, weighted: bool = True) -> bpy.types.ShaderNodeTree:
     """The node group "LinePose Projection <photo>" with outputs Color (the photo at the shading point) and
-    Weight (0 where the photo does not see the point; see the module docstring). Rebuilt on every call."""
+    Weight (0 where the photo does not see the point; see the module docstring). Rebuilt on every call.
+
+    ``weighted=False`` leaves out the resolution-on-surface factor (enough when one photo is shown alone: only
+    ``Weight > 0`` matters then), which makes the shader cheaper.
+    """
+    from mathutils import Matrix
+
     opts = opts or ProjectionOptions()
     name = f"{GROUP_PREFIX} {view.name}"
     ng = bpy.data.node_groups.get(name)
@@ -413,19 +437,23 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
     ng.nodes.clear()
     b = _Builder(ng)
     w_px, h_px = view.size
-    fx = abs(A[0, 0]) * 0.5 * w_px  # focal length in photo pixels (clip x scale times half width)
+    V, (ax, bx, ay, by) = _view_parts(view)
     C = np.array(view.camera.matrix_world.translation, dtype=np.float64)
 
     geo = b.node("ShaderNodeNewGeometry")
     P = geo.outputs["Position"]
-    Ng = geo.outputs["True Normal"]
-
-    def row(i):
-        return b.math("ADD", b.vmath("DOT_PRODUCT", P, tuple(A[i, :3])), float(A[i, 3]))
-
-    x, y, w = row(0), row(1), row(3)
-    u = b.math("MULTIPLY_ADD", b.math("DIVIDE", x, w), 0.5, 0.5)
-    v = b.math("MULTIPLY_ADD", b.math("DIVIDE", y, w), 0.5, 0.5)
+    # camera-local position: one Mapping node (rigid transform)
+    loc, rot, _scale = Matrix(V.tolist()).decompose()
+    mapping = b.node("ShaderNodeMapping", vector_type='POINT')
+    b._feed(mapping.inputs["Vector"], P)
+    mapping.inputs["Location"].default_value = tuple(loc)
+    mapping.inputs["Rotation"].default_value = tuple(rot.to_euler('XYZ'))
+    mapping.inputs["Scale"].default_value = (1.0, 1.0, 1.0)
+    sep = b.node("ShaderNodeSeparateXYZ")
+    b._feed(sep.inputs[0], mapping.outputs[0])
+    X, Y, Z = sep.outputs[0], sep.outputs[1], sep.outputs[2]
+    u = b.math("MULTIPLY_ADD", b.math("DIVIDE", X, Z), ax, bx)
+    v = b.math("MULTIPLY_ADD", b.math("DIVIDE", Y, Z), ay, by)
     uv = b.node("ShaderNodeCombineXYZ")
     b._feed(uv.inputs[0], u)
     b._feed(uv.inputs[1], v)
@@ -435,28 +463,31 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
     b._feed(photo.inputs["Vector"], uvv)
     dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='EXTEND')
     b._feed(dtex.inputs["Vector"], uvv)
-    sep = b.node("ShaderNodeSeparateColor", mode='RGB')
-    b._feed(sep.inputs[0], dtex.outputs["Color"])
-    d_map, edge_dist = sep.outputs[0], sep.outputs[1]
+    sepc = b.node("ShaderNodeSeparateColor", mode='RGB')
+    b._feed(sepc.inputs[0], dtex.outputs["Color"])
+    d_map, edge_dist = sepc.outputs[0], sepc.outputs[1]
 
-    # visibility: in front of the camera and not behind the depth map
-    thr = b.math("MULTIPLY_ADD", d_map, 1.0 + opts.rel_bias, opts.abs_bias)
-    vis = b.math("MULTIPLY", b.math("LESS_THAN", w, thr), b.math("GREATER_THAN", w, 1e-4))
-    # feathering: frame border and depth edges
+    # visibility: depth w = -Z must be in front (w > 0) and not behind the depth map:
+    # w < d (1 + rel) + abs  <=>  Z > -d (1 + rel) - abs
+    neg_thr = b.math("MULTIPLY_ADD", d_map, -(1.0 + opts.rel_bias), -opts.abs_bias)
+    vis = b.math("MULTIPLY", b.math("GREATER_THAN", Z, neg_thr), b.math("LESS_THAN", Z, -1e-4))
+    # feathering: frame border and depth edges (0 outside the frame and on depth edges)
     F = max(opts.feather_px, 1e-3)
     bu = b.math("MULTIPLY", b.math("MINIMUM", u, b.math("SUBTRACT", 1.0, u)), w_px / F, clamp=True)
     bv = b.math("MULTIPLY", b.math("MINIMUM", v, b.math("SUBTRACT", 1.0, v)), h_px / F, clamp=True)
     be = b.math("MULTIPLY", edge_dist, 1.0 / F, clamp=True)
-    feather = b.math("MULTIPLY", b.math("MULTIPLY", bu, bv), be)
-    # view angle and resolution on the surface
+    # view angle: ramp from min_cos to ramp_cos
     to_cam = b.vmath("NORMALIZE", b.vmath("SUBTRACT", tuple(C), P))
-    cos = b.vmath("DOT_PRODUCT", Ng, to_cam)
-    ramp = b.math("MULTIPLY", b.math("SUBTRACT", cos, opts.min_cos), 1.0 / (opts.ramp_cos - opts.min_cos),
-                  clamp=True)
-    ppm = b.math("DIVIDE", fx / 100.0, w)  # photo pixels per metre / 100 at the point
-    res = b.math("MULTIPLY", b.clamp01(cos), b.math("MULTIPLY", ppm, ppm))
-    resw = b.math("POWER", b.math("MAXIMUM", res, 1e-12), opts.power)
-    weight = b.math("MULTIPLY", b.math("MULTIPLY", vis, feather), b.math("MULTIPLY", ramp, resw))
+    cos = b.vmath("DOT_PRODUCT", geo.outputs["True Normal"], to_cam)
+    k = 1.0 / (opts.ramp_cos - opts.min_cos)
+    ramp = b.math("MULTIPLY_ADD", cos, k, -opts.min_cos * k, clamp=True)
+    weight = b.math("MULTIPLY", b.math("MULTIPLY", vis, b.math("MULTIPLY", bu, bv)), b.math("MULTIPLY", be, ramp))
+    if weighted:
+        # photo pixels per square metre of surface (/1e4): cos · (f / w)^2, raised to ``power``
+        fx = abs(ax) * 2.0 * w_px
+        ppm = b.math("DIVIDE", -fx / 100.0, Z)
+        res = b.math("MULTIPLY", b.math("MAXIMUM", cos, 1e-6), b.math("MULTIPLY", ppm, ppm))
+        weight = b.math("MULTIPLY", weight, b.math("POWER", res, opts.power))
 
     out = b.node("NodeGroupOutput")
     ng.links.new(photo.outputs["Color"], out.inputs["Color"])
@@ -465,22 +496,27 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
 
 
 def blend_nodes(nt, groups, x=-600, y=0):
-    """Add the groups to ``nt`` and blend them: returns (color socket = Σwc/Σw, coverage socket = Σw > 0)."""
+    """Add the groups to ``nt`` and blend them: returns (color socket = Σwc/Σw, uncovered socket = Σw <= 0)."""
     b = _Builder(nt)
     b.x = x
-    total_w, total_c = None, None
+    nodes = []
     for ng in groups:
         g = b.node("ShaderNodeGroup")
         g.node_tree = ng
         g.location = (x, y)
         y -= 60
+        nodes.append(g)
+    if len(nodes) == 1:
+        g = nodes[0]
+        return g.outputs["Color"], b.math("LESS_THAN", g.outputs["Weight"], 1e-20)
+    total_w, total_c = None, None
+    for g in nodes:
         col = b.vmath("SCALE", g.outputs["Color"], scale=g.outputs["Weight"])
         total_c = col if total_c is None else b.vmath("ADD", total_c, col)
         total_w = g.outputs["Weight"] if total_w is None else b.math("ADD", total_w, g.outputs["Weight"])
     inv = b.math("DIVIDE", 1.0, b.math("MAXIMUM", total_w, 1e-20))
     color = b.vmath("SCALE", total_c, scale=inv)
-    cover = b.math("GREATER_THAN", total_w, 1e-12)
-    return color, cover
+    return color, b.math("LESS_THAN", total_w, 1e-20)
 
 
 # --- the projection material on an object ---------------------------------------------------------------
@@ -491,7 +527,8 @@ def _check_mesh(obj):
 
 
 def build_views(scene, views, opts: ProjectionOptions | None = None, depsgraph=None):
-    """Depth image + node group for every view (after checking them all); returns the groups."""
+    """Depth image + node group for every view (after checking them all); returns the groups. The
+    resolution weight is only built when there are several views."""
     for view in views:
         check_view(view)
     if depsgraph is None:
@@ -501,7 +538,7 @@ def build_views(scene, views, opts: ProjectionOptions | None = None, depsgraph=N
     for view in views:
         A = camera_matrix(view, depsgraph)
         img = depth_image(view, depsgraph, opts=opts, A=A)
-        groups.append(projection_group(view, img, A, opts))
+        groups.append(projection_group(view, img, A, opts, weighted=len(views) > 1))
     return groups
 
 
@@ -536,15 +573,15 @@ def _projection_material(base, groups, fill_color, name):
         fill.inputs["Color"].default_value = tuple(fill_color[:3]) + (1.0,)
         fill.location = (out.location.x - 400, out.location.y - 200)
         under = fill.outputs[0]
-    color, cover = blend_nodes(nt, groups, x=out.location.x - 900, y=out.location.y - 300)
+    color, uncovered = blend_nodes(nt, groups, x=out.location.x - 900, y=out.location.y - 300)
     em = nt.nodes.new("ShaderNodeEmission")
     em.location = (out.location.x - 400, out.location.y - 350)
     nt.links.new(color, em.inputs["Color"])
     mix = nt.nodes.new("ShaderNodeMixShader")
     mix.location = (out.location.x - 200, out.location.y)
-    nt.links.new(cover, mix.inputs["Fac"])
-    nt.links.new(under, mix.inputs[1])
-    nt.links.new(em.outputs[0], mix.inputs[2])
+    nt.links.new(uncovered, mix.inputs["Fac"])
+    nt.links.new(em.outputs[0], mix.inputs[1])
+    nt.links.new(under, mix.inputs[2])
     nt.links.new(mix.outputs[0], out.inputs["Surface"])
     mat[PROP_PROJECTED] = True
     return mat

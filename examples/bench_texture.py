@@ -1,0 +1,421 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Benchmark of LinePose's projection + bake on the shipped sample (whose true texture and cameras are known).
+
+Run with the bpy wheel (Python 3.11)::
+
+    python examples/bench_texture.py [--size 1024] [--speed-size 2048] [--trials 5] [--noise 1.0]
+
+Prints, with every baseline measured in the same run:
+
+1. accuracy: PSNR (vs the true texture, on the texels the photo covers) of the bake from the camera SOLVED from
+   lines with ``--noise`` px of noise (``--trials`` noise draws, pairs re-drawn from the model's edges as in
+   examples/make_sample.py) and of the bake from the TRUE camera; target: within 1 dB;
+2. occlusion: share of the texels hidden from the camera (by other geometry / facing away; truth by ray casting
+   from the true camera centre to each texel's Cycles-baked world position) that the bake paints; target
+   <= 0.5 %; the same figure for Blender's UV Project modifier (the baseline);
+3. two photos: coverage of the blended bake vs the union of the single-photo coverages, PSNR on the seam band
+   (texels within ``--seam-px`` of a single-photo coverage boundary inside the other photo's coverage) next to
+   the PSNR of the whole bake;
+4. speed: projection + bake of one photo at ``--speed-size``² vs a plain Cycles EMIT bake of the same object at
+   the same size (median of ``--repeat``); target <= 1.5x.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SAMPLE = os.path.join(HERE, "sample")
+sys.path.insert(0, HERE)
+
+import texture_from_photo as tfp  # noqa: E402  (sets up the user folders before bpy is imported)
+
+
+def _args(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--size", type=int, default=1024, help="bake size for the accuracy figures")
+    p.add_argument("--speed-size", type=int, default=2048)
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--noise", type=float, default=1.0)
+    p.add_argument("--seam-px", type=int, default=6)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--seed", type=int, default=11)
+    p.add_argument("--world", default="edge", choices=("edge", "visible"),
+                   help="world line of a pair: the whole mesh edge or only its visible piece")
+    p.add_argument("--sections", default="1234", help="which figures to measure, e.g. 14")
+    p.add_argument("--out", default=None, help="folder for the baked PNGs (default: a temporary folder)")
+    return p.parse_args(argv[1:])
+
+
+def main(argv):
+    a = _args(argv)
+    tfp._isolated_user_dirs()
+    import tempfile
+
+    import bpy
+    import make_sample
+    import numpy as np
+    from mathutils import Matrix, Vector
+    from mathutils.bvhtree import BVHTree
+
+    tfp._addon()
+    mod = tfp.ADDON + ".linepose_addon."
+    headless = __import__(mod + "headless", fromlist=["x"])
+    projection = __import__(mod + "projection", fromlist=["x"])
+    bake = __import__(mod + "bake", fromlist=["x"])
+    out = a.out or tempfile.mkdtemp(prefix="linepose-bench-")
+    os.makedirs(out, exist_ok=True)
+    truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
+    rng = np.random.default_rng(a.seed)
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
+    scene = bpy.context.scene
+    obj = bpy.data.objects[truth["object"]]
+    occluders = [o for o in scene.objects if o.type == 'MESH']
+    N = a.size
+
+    def load_rgb(path, size=None):
+        img = bpy.data.images.load(path)
+        if size is not None and tuple(img.size) != (size, size):
+            img.scale(size, size)
+        w, h = img.size
+        px = np.empty(w * h * 4, np.float32)
+        img.pixels.foreach_get(px)
+        bpy.data.images.remove(img)
+        return px.reshape(h, w, 4)[..., :3].astype(np.float64)
+
+    T = load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
+
+    def psnr(B, mask):
+        if not mask.any():
+            return float("nan")
+        mse = float(np.mean((B[mask] - T[mask]) ** 2))
+        return 10 * np.log10(1.0 / max(mse, 1e-12))
+
+    def srgb(res):
+        return np.round(bake.srgb_encode(res.linear.astype(np.float64)) * 255) / 255
+
+    # --- true cameras and photos
+    true_views = {}
+    for name, c in truth["cameras"].items():
+        cd = bpy.data.cameras.new("true " + name)
+        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
+        cam = bpy.data.objects.new("true " + name, cd)
+        scene.collection.objects.link(cam)
+        cam.matrix_world = Matrix(c["matrix_world"])
+        img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
+        true_views[name] = projection.PhotoView(name="true " + name, image=img, camera=cam)
+    bpy.context.view_layer.update()
+
+    # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
+    def position_map(size):
+        img = bpy.data.images.new("bench positions", size, size, alpha=True, float_buffer=True)
+        img.colorspace_settings.is_data = True
+        mat = bpy.data.materials.new("bench pos")
+        mat.use_nodes = True
+        tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+        tex.image = img
+        mat.node_tree.nodes.active = tex
+        saved = [s.material for s in obj.material_slots]
+        for s in obj.material_slots:
+            s.material = mat
+        scene.render.engine = 'CYCLES'
+        scene.cycles.samples = 1
+        for o in bpy.context.view_layer.objects:
+            o.select_set(o == obj)
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.object.bake(type='POSITION', margin=0, use_clear=True, target='IMAGE_TEXTURES', uv_layer="UVMap")
+        px = np.empty(size * size * 4, np.float32)
+        img.pixels.foreach_get(px)
+        for s, m in zip(obj.material_slots, saved):
+            s.material = m
+        bpy.data.materials.remove(mat)
+        bpy.data.images.remove(img)
+        return px.reshape(size, size, 4)[..., :3].astype(np.float64)
+
+    verts, polys = [], []
+    for o in occluders:
+        M = o.matrix_world
+        base = len(verts)
+        verts.extend(M @ v.co for v in o.data.vertices)
+        polys.extend([base + i for i in p.vertices] for p in o.data.polygons)
+    bvh = BVHTree.FromPolygons(verts, polys, epsilon=0.0)
+    islands = bake.uv_island_mask(obj, "UVMap", N)
+    Pw = position_map(N)
+
+    def true_visibility(view):
+        """(N, N) bool: island texels the true camera sees (in frame, facing it, not hidden)."""
+        A = projection.camera_matrix(view)
+        w, h = view.size
+        C = np.array(view.camera.matrix_world.translation)
+        idx = np.argwhere(islands)
+        P = Pw[idx[:, 0], idx[:, 1]]
+        uv, depth = projection.project_points(A, w, h, P)
+        inframe = (depth > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+        vis = np.zeros(len(P), bool)
+        hidden = np.zeros(len(P), bool)
+        Cv = Vector(C)
+        for k in np.nonzero(inframe)[0]:
+            d = P[k] - C
+            dist = float(np.linalg.norm(d))
+            dv = Vector(d / dist)
+            loc, nrm, _i, hd = bvh.ray_cast(Cv, dv, dist + 0.05)
+            if loc is None:
+                continue
+            if hd >= dist - (0.01 + 0.002 * dist) and nrm.dot(dv) < 0:
+                vis[k] = True
+            else:
+                hidden[k] = True
+        V = np.zeros((N, N), bool)
+        H = np.zeros((N, N), bool)
+        V[idx[:, 0], idx[:, 1]] = vis
+        H[idx[:, 0], idx[:, 1]] = hidden
+        return V, H
+
+    def do_bake(views, size, path, samples=1):
+        opt = bake.BakeOptions(size=size, samples=samples)
+        return bake.bake_photos(scene, obj, views, path, opt)
+
+    print(f"sample: {obj.name}, {len(obj.data.polygons)} faces, bake {N}x{N}, "
+          f"{int(islands.sum())} texels in UV islands; photos {', '.join(truth['cameras'])}", flush=True)
+
+    # === 1. accuracy: solved vs true camera (photo 1) =====================================================
+    name1 = "photo"
+    tv = true_views[name1]
+    r_true = do_bake([tv], N, os.path.join(out, "true_camera.png"))
+    B_true = srgb(r_true)
+    V1, H1 = true_visibility(tv)
+    c1 = truth["cameras"][name1]
+    K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
+    W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
+    diffs, rows = [], []
+    for trial in range(a.trials if "1" in a.sections else 0):
+        pairs = make_sample.make_pairs(obj, [obj, bpy.data.objects["GardenWall"]],
+                                       Matrix(c1["matrix_world"]), K, W, Hh, rng, a.noise,
+                                       world=a.world)
+        doc = {"format": "linepose-pairs/1", "image": {"width": W, "height": Hh, "path": c1["photo"]},
+               "intrinsics": K, "pairs": pairs}
+        pj = os.path.join(out, f"pairs_noise_{trial}.json")
+        with open(pj, "w") as f:
+            json.dump(doc, f)
+        scene.linepose.photos.clear()
+        photo = headless.add_photo(scene, os.path.join(SAMPLE, c1["photo"]))
+        headless.import_pairs(scene, photo, pj)
+        res = headless.solve_photo(scene, photo)
+        headless.create_or_update_camera(scene, photo)
+        bpy.context.view_layer.update()
+        pos_err = float(np.linalg.norm(np.array(res.camera_center) - np.array(c1["camera_center"])))
+        r_s = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"solved_{trial}.png"))
+        B_s = srgb(r_s)
+        both = r_s.covered & r_true.covered
+        p_true, p_s = psnr(B_true, both), psnr(B_s, both)
+        diffs.append(p_true - p_s)
+        rows.append((trial, len(pairs), res.rms_px, pos_err, p_true, p_s, r_s.coverage))
+        bpy.data.objects.remove(photo.camera)
+    if "1" not in a.sections:
+        diffs = [float("nan")]
+    print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
+          f"(solve from {a.noise:g} px line noise):")
+    print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB")
+    for t, n, rms, pe, pt, ps, _cov in rows:
+        print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}")
+    print(f"   PSNR on all covered texels: true camera {psnr(B_true, r_true.covered):.2f} dB "
+          f"(coverage {100 * r_true.coverage:.1f} %)")
+    mean_d = statistics.mean(diffs)
+    print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
+          f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
+
+    # === 2. occlusion ===================================================================================
+    facing_hidden = H1            # in frame but hidden by geometry or facing away
+    painted = r_true.covered
+    occl_share = float((painted & facing_hidden).sum()) / max(int(facing_hidden.sum()), 1)
+    vis_share = float((painted & V1).sum()) / max(int(V1.sum()), 1)
+    # baseline: UV Project modifier through the true camera, baked the same way
+    base_share, base_cov = float("nan"), float("nan")
+    if "2" in a.sections:
+        base_share, base_cov = uv_project_baseline(bpy, np, bake, scene, obj, tv, N, facing_hidden, islands, out)
+    print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
+    print(f"   hidden texels: {int(facing_hidden.sum())} of {int(islands.sum())} in islands, visible {int(V1.sum())}")
+    print(f"   LinePose: {100 * occl_share:.3f} % of hidden texels painted (target <= 0.5 %) -> "
+          f"{'PASS' if occl_share <= 0.005 else 'FAIL'}; {100 * vis_share:.2f} % of visible texels painted")
+    print(f"   UV Project modifier (baseline): {100 * base_share:.2f} % of hidden texels painted, "
+          f"coverage {100 * base_cov:.1f} %", flush=True)
+
+    # === 3. two photos ==================================================================================
+    tv2 = true_views["photo2"]
+    r2 = do_bake([tv2], N, os.path.join(out, "photo2_true.png"))
+    r12 = do_bake([tv, tv2], N, os.path.join(out, "both_true.png"))
+    union = r_true.covered | r2.covered
+    cov_equal = int((r12.covered ^ union).sum())
+    seam = seam_band(np, r_true.covered, r2.covered, a.seam_px) & r12.covered
+    B12 = srgb(r12)
+    B2 = srgb(r2)
+    print("\n3. two photos (true cameras):")
+    print(f"   coverage: photo1 {100 * r_true.coverage:.2f} %, photo2 {100 * r2.coverage:.2f} %, union "
+          f"{100 * union.sum() / islands.sum():.2f} %, blended {100 * r12.coverage:.2f} %; texels differing from "
+          f"the union: {cov_equal} -> {'PASS' if cov_equal == 0 else 'FAIL'}")
+    print(f"   PSNR: blended bake on all covered {psnr(B12, r12.covered):.2f} dB, on the seam band "
+          f"({int(seam.sum())} texels, {a.seam_px} px) {psnr(B12, seam):.2f} dB; single photos on the same band: "
+          f"photo1 {psnr(B_true, seam & r_true.covered):.2f} dB, photo2 {psnr(B2, seam & r2.covered):.2f} dB",
+          flush=True)
+
+    # === 4. speed =======================================================================================
+    S = a.speed_size
+    t_lp, t_base = [], []
+    for k in range(a.repeat if "4" in a.sections else 0):
+        t = time.perf_counter()
+        do_bake([tv], S, os.path.join(out, "speed.png"))
+        t_lp.append(time.perf_counter() - t)
+        t_base.append(plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain.png")))
+    m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
+    print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
+    print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
+          f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
+    print(f"   plain Cycles EMIT bake of the same object + PNG save: {m_base:.2f} s "
+          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)})")
+    print(f"   ratio {m_lp / m_base:.2f}x (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
+    print(f"\noutputs in {out}", flush=True)
+    return 0
+
+
+def seam_band(np, a, b, px):
+    """Texels within ``px`` (chessboard) of the boundary of one coverage that lie inside the other's."""
+    def boundary(m):
+        p = np.pad(m, 1)
+        inner = p[1:-1, 1:-1] & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+        return m & ~inner
+
+    def dilate(m, k):
+        for _ in range(k):
+            p = np.pad(m, 1)
+            m = (p[1:-1, 1:-1] | p[:-2, 1:-1] | p[2:, 1:-1] | p[1:-1, :-2] | p[1:-1, 2:]
+                 | p[:-2, :-2] | p[:-2, 2:] | p[2:, :-2] | p[2:, 2:])
+        return m
+
+    return (dilate(boundary(a) & b, px) | dilate(boundary(b) & a, px)) & a & b
+
+
+def _emit_material(bpy, name, color_from):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    em = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    color_from(nt, em.inputs["Color"])
+    return mat
+
+
+def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    mat.node_tree.nodes.active = tex
+    saved = [s.material for s in obj.material_slots]
+    for s in obj.material_slots:
+        s.material = mat
+    scene.render.engine = 'CYCLES'
+    scene.cycles.device = 'CPU'
+    scene.cycles.samples = 1
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.bake(type='EMIT', margin=margin, use_clear=True, target='IMAGE_TEXTURES', uv_layer=uv)
+    for s, m in zip(obj.material_slots, saved):
+        s.material = m
+
+
+def plain_emit_bake(bpy, scene, obj, size, path):
+    """Seconds for a plain EMIT bake (the photo as emission through the UV map) at size² + saving the PNG."""
+    img_photo = bpy.data.images.load(os.path.join(SAMPLE, "photo.jpg"), check_existing=True)
+
+    def build(nt, sock):
+        t = nt.nodes.new("ShaderNodeTexImage")
+        t.image = img_photo
+        nt.links.new(t.outputs["Color"], sock)
+
+    mat = _emit_material(bpy, "bench plain", build)
+    t0 = time.perf_counter()
+    img = bpy.data.images.new("bench plain", size, size, alpha=True, float_buffer=True)
+    _run_emit_bake(bpy, scene, obj, mat, img)
+    img.filepath_raw = path
+    img.file_format = 'PNG'
+    img.save()
+    dt = time.perf_counter() - t0
+    bpy.data.materials.remove(mat)
+    bpy.data.images.remove(img)
+    return dt
+
+
+def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, out):
+    """Bake the photo through a UV Project modifier (true camera); returns (share of hidden texels painted,
+    coverage of island texels)."""
+    me = obj.data
+    uvp = me.uv_layers.new(name="ProjUV")
+    me.uv_layers.active = me.uv_layers["UVMap"]
+    mod = obj.modifiers.new("bench UV project", 'UV_PROJECT')
+    mod.uv_layer = "ProjUV"
+    mod.projector_count = 1
+    mod.projectors[0].object = view.camera
+    w, h = view.size
+    mod.aspect_x, mod.aspect_y = w / h, 1.0
+    S = bake.SENTINEL
+
+    def build(nt, sock):
+        uvn = nt.nodes.new("ShaderNodeUVMap")
+        uvn.uv_map = "ProjUV"
+        t = nt.nodes.new("ShaderNodeTexImage")
+        t.image = view.image
+        nt.links.new(uvn.outputs[0], t.inputs["Vector"])
+        sep = nt.nodes.new("ShaderNodeSeparateXYZ")
+        nt.links.new(uvn.outputs[0], sep.inputs[0])
+        inside = None
+        for i in range(2):
+            for op, v in (("GREATER_THAN", 0.0), ("LESS_THAN", 1.0)):
+                m = nt.nodes.new("ShaderNodeMath")
+                m.operation = op
+                nt.links.new(sep.outputs[i], m.inputs[0])
+                m.inputs[1].default_value = v
+                if inside is None:
+                    inside = m.outputs[0]
+                else:
+                    mm = nt.nodes.new("ShaderNodeMath")
+                    mm.operation = 'MULTIPLY'
+                    nt.links.new(inside, mm.inputs[0])
+                    nt.links.new(m.outputs[0], mm.inputs[1])
+                    inside = mm.outputs[0]
+        # colour = (photo - S) * inside + S
+        sub = nt.nodes.new("ShaderNodeVectorMath")
+        sub.operation = 'SUBTRACT'
+        nt.links.new(t.outputs["Color"], sub.inputs[0])
+        sub.inputs[1].default_value = (S, S, S)
+        sc = nt.nodes.new("ShaderNodeVectorMath")
+        sc.operation = 'SCALE'
+        nt.links.new(sub.outputs[0], sc.inputs[0])
+        nt.links.new(inside, sc.inputs["Scale"])
+        add = nt.nodes.new("ShaderNodeVectorMath")
+        add.operation = 'ADD'
+        nt.links.new(sc.outputs[0], add.inputs[0])
+        add.inputs[1].default_value = (S, S, S)
+        nt.links.new(add.outputs[0], sock)
+
+    mat = _emit_material(bpy, "bench uvproject", build)
+    img = bpy.data.images.new("bench uvproject", size, size, alpha=True, float_buffer=True)
+    _run_emit_bake(bpy, scene, obj, mat, img, margin=0)
+    px = np.empty(size * size * 4, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(size, size, 4)
+    painted = islands & (px[..., :3].max(-1) < S * 0.5)
+    obj.modifiers.remove(mod)
+    me.uv_layers.remove(uvp)
+    bpy.data.materials.remove(mat)
+    bpy.data.images.remove(img)
+    share = float((painted & hidden).sum()) / max(int(hidden.sum()), 1)
+    return share, float(painted.sum()) / max(int(islands.sum()), 1)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
