@@ -31,7 +31,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLE = os.path.join(HERE, "sample")
 sys.path.insert(0, HERE)
 
-import texture_from_photo as tfp  # noqa: E402  (sets up the user folders before bpy is imported)
+import texture_from_photo as tfp  # noqa: E402
 
 
 def _args(argv):
@@ -52,7 +52,7 @@ def _args(argv):
 
 def main(argv):
     a = _args(argv)
-    tfp._isolated_user_dirs()
+    tfp.isolated_user_dirs()
     import tempfile
 
     import bpy
@@ -61,8 +61,8 @@ def main(argv):
     from mathutils import Matrix, Vector
     from mathutils.bvhtree import BVHTree
 
-    tfp._addon()
-    mod = tfp.ADDON + ".linepose_addon."
+    session = tfp.AddonSession()
+    mod = session.module.__name__ + ".linepose_addon."
     headless = __import__(mod + "headless", fromlist=["x"])
     projection = __import__(mod + "projection", fromlist=["x"])
     bake = __import__(mod + "bake", fromlist=["x"])

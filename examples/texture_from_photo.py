@@ -18,34 +18,31 @@ baked together into the object's existing UV map (``--uv-map``, or Smart UV Proj
 it has none); the object's world transform is honoured. The saved .blend holds the photos, their cameras and
 the object showing the baked texture (``--keep-projection``: the live projection material instead).
 
-The add-on is used through its installed extension (``bl_ext.user_default.linepose``): if it is not enabled,
+The add-on is installed exactly as examples/solve_camera.py does it (its ``AddonSession``): if it is not enabled,
 the zip is built from this repository with tools/build_extension.py (or ``--addon-zip`` is used) and
-installed with ``bpy.ops.extensions.package_install_files``. With the wheel, Blender's user folders are put in
-a temporary directory first, so your Blender preferences are not touched. Bad input: one line on stderr, exit
-status 2.
+installed with ``bpy.ops.extensions.package_install_files`` (with the wheel into a temporary user folder,
+under Blender into a temporary repository removed at the end), so your Blender set-up is not changed.
+Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
 import importlib
 import os
 import sys
-import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
 SAMPLE = os.path.join(HERE, "sample")
-ADDON = "bl_ext.user_default.linepose"
+sys.path.insert(0, HERE)
+from solve_camera import AddonSession, in_blender, isolated_user_dirs  # noqa: E402  (same install path)
 
-
-def _in_blender() -> bool:
-    return "bpy" in sys.modules and bool(getattr(sys.modules["bpy"].app, "binary_path", ""))
+PROG = "texture_from_photo"
 
 
 def _args(argv):
     if "--" in argv:
         argv = argv[argv.index("--") + 1:]
-    elif _in_blender():
+    elif in_blender():
         argv = []
     else:
         argv = argv[1:]
@@ -67,6 +64,12 @@ def _args(argv):
     p.add_argument("--keep-projection", action="store_true",
                    help="leave the live projection material on the object instead of the baked texture")
     p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
+    p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
+
+    def error(message):  # argparse's own errors: also one line and exit 2
+        fail(message)
+
+    p.error = error
     a = p.parse_args(argv)
     if not a.photo and not a.pairs:
         a.photo = [os.path.join(SAMPLE, "photo.jpg"), os.path.join(SAMPLE, "photo2.jpg")]
@@ -83,44 +86,15 @@ def _args(argv):
     return a
 
 
-def _isolated_user_dirs():
-    """Point the bpy wheel's user folders at a temporary directory (before bpy is imported)."""
-    user = tempfile.mkdtemp(prefix="linepose-user-")
-    os.environ["BLENDER_USER_RESOURCES"] = user
-    for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
-                     ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
-        os.environ[var] = os.path.join(user, sub)
-
-
-def _addon(zip_path=None):
-    import bpy
-
-    if ADDON not in bpy.context.preferences.addons:
-        if zip_path is None:
-            sys.path.insert(0, os.path.join(ROOT, "tools"))
-            try:
-                import build_extension
-            finally:
-                sys.path.pop(0)
-            zip_path = build_extension.build(ROOT, tempfile.mkdtemp(prefix="linepose-dist-"))
-        res = bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
-                                                       enable_on_install=True)
-        if res != {'FINISHED'} or ADDON not in bpy.context.preferences.addons:
-            raise RuntimeError(f"could not install the LinePose extension from {zip_path}")
-    return importlib.import_module(ADDON)
-
-
 def fail(msg):
-    print(f"texture_from_photo: error: {msg}", file=sys.stderr, flush=True)
+    print(f"{PROG}: error: {msg}", file=sys.stderr, flush=True)
     sys.exit(2)
 
 
 def main(argv):
-    if not _in_blender():
-        _isolated_user_dirs()
+    if not in_blender():
+        isolated_user_dirs()
     a = _args(argv)
-    import bpy
-
     for f in a.photo + a.pairs + ([a.blend] if a.blend else []):
         if not os.path.isfile(f):
             fail(f"file not found: {f}")
@@ -129,15 +103,26 @@ def main(argv):
         if not os.path.isdir(d):
             fail(f"output folder does not exist: {d}")
 
-    _addon(a.addon_zip)
-    headless = importlib.import_module(ADDON + ".linepose_addon.headless")
-    projection = importlib.import_module(ADDON + ".linepose_addon.projection")
-    bake = importlib.import_module(ADDON + ".linepose_addon.bake")
-    props = importlib.import_module(ADDON + ".linepose_addon.properties")
-    solver = importlib.import_module(ADDON + ".solver")
+    session = AddonSession(a.addon_zip, a.from_repo)
+    try:
+        print(f"LinePose: {session.how}", flush=True)
+        return run(a, session.module)
+    finally:
+        session.close()
+
+
+def run(a, addon):
+    import bpy
+
+    name = addon.__name__
+    headless = importlib.import_module(name + ".linepose_addon.headless")
+    projection = importlib.import_module(name + ".linepose_addon.projection")
+    bake = importlib.import_module(name + ".linepose_addon.bake")
+    props = importlib.import_module(name + ".linepose_addon.properties")
+    solver = importlib.import_module(name + ".solver")
     user_errors = (props.LinePoseError, solver.SolverError)
 
-    blend = a.blend or (None if _in_blender() else os.path.join(SAMPLE, "building.blend"))
+    blend = a.blend or (None if in_blender() else os.path.join(SAMPLE, "building.blend"))
     if blend:
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend))
     scene = bpy.context.scene

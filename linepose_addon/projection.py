@@ -39,6 +39,7 @@ from .properties import LinePoseError
 
 FAR_DEPTH = 60000.0  # depth written where no geometry is seen (fits a half float)
 PROP_ORIGINALS = "linepose_original_materials"
+PROP_FAKE = "linepose_kept_materials"   # originals we gave a fake user so they survive save/reload
 PROP_PROJECTED = "linepose_projection"
 GROUP_PREFIX = "LinePose Projection"
 DEPTH_PREFIX = "LinePose Depth"
@@ -602,7 +603,13 @@ def remove_projection(obj) -> bool:
             bpy.data.materials.remove(old)
     while len(obj.data.materials) > len(names):  # a slot added for a mesh without materials
         obj.data.materials.pop()
-    del obj[PROP_ORIGINALS]
+    for name in obj.get(PROP_FAKE, []):
+        mat = bpy.data.materials.get(name)
+        if mat is not None:
+            mat.use_fake_user = False
+    for key in (PROP_ORIGINALS, PROP_FAKE):
+        if key in obj:
+            del obj[key]
     return True
 
 
@@ -623,6 +630,13 @@ def project_photos(scene, obj, views, *, keep_material: bool = True, fill_color=
     if not obj.material_slots:
         obj.data.materials.append(None)
     obj[PROP_ORIGINALS] = originals
+    kept = []
+    for name in originals:
+        mat = bpy.data.materials.get(name) if name else None
+        if mat is not None and not mat.use_fake_user:
+            mat.use_fake_user = True  # the slot no longer uses it: keep it in the .blend for Remove Projection
+            kept.append(name)
+    obj[PROP_FAKE] = kept
     mats = []
     for i, slot in enumerate(obj.material_slots):
         base = slot.material if keep_material else None
