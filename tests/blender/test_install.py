@@ -40,3 +40,18 @@ def test_scene_pointer_and_data_model(scene):
     assert tuple(line.p2) == (0.0, 0.0)
     assert photo.focal_unit == 'MM' and settings.snap_edges and not settings.live_solve
     assert tuple(photo.rotation) == (1, 0, 0, 0, 1, 0, 0, 0, 1)
+
+
+def test_build_command_line(tmp_path):
+    import subprocess
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    tool = os.path.join(root, "tools", "build_extension.py")
+    ok = subprocess.run([sys.executable, tool, "--output-dir", str(tmp_path)], capture_output=True, text=True,
+                        check=False, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert ok.stdout.strip() == str(tmp_path / "linepose-0.1.0.zip")
+    bad = subprocess.run([sys.executable, tool, "--output-dir", str(tmp_path), "--blender-ext", "/nonexistent.py"],
+                         capture_output=True, text=True, check=False, timeout=300)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == ["build_extension: blender_ext.py not found: /nonexistent.py"]
