@@ -1,11 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Build the shipped sample: a textured building, "photos" of it rendered by Cycles, and their line pairs.
 
-Run with the bpy wheel (Python 3.11)::
+Run under Blender, or with the bpy wheel (Python 3.11)::
 
+    blender --background --factory-startup --python examples/make_sample.py -- [--out DIR]
     python examples/make_sample.py [--out examples/sample] [--samples 16] [--seed 7]
 
-or under Blender: ``blender --background --python examples/make_sample.py -- [--out DIR]``.
+The shipped files were made with Blender 4.3: a .blend written by Blender 5.x cannot be opened by Blender 4.x,
+and the extension supports Blender 4.2+, so regenerate the sample with a 4.x Blender.
 
 What it writes into ``--out``:
 
