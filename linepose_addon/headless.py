@@ -383,6 +383,10 @@ def import_pairs(scene, photo, path: str):
     from ..solver.pairs_json import load_pairs
 
     pf = load_pairs(path)
+    K = pf.intrinsics
+    if K is not None and abs(K.fx - K.fy) > 1e-9 * K.fx:
+        raise LinePoseError(f"{os.path.basename(path)}: fx = {K.fx:g} and fy = {K.fy:g} differ; Blender cameras "
+                            "have square pixels, so LinePose needs fx == fy")
     if photo is None:
         if not pf.image_path:
             raise LinePoseError(f"{path} has no image_path: add the photo first, then import")
@@ -414,8 +418,7 @@ def import_pairs(scene, photo, path: str):
         pair.line_2d_uid = pair.line_3d_uid = i + 1
         pair.enabled = True
     photo.active_line_2d_index = photo.active_line_3d_index = photo.active_pair_index = 0
-    if pf.intrinsics is not None:
-        K = pf.intrinsics
+    if K is not None:
         photo.focal_unit = 'PX'
         photo.focal_px = float(K.fx)
         photo.cx, photo.cy = float(K.cx), float(K.cy)

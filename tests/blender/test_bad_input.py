@@ -117,3 +117,8 @@ def test_malformed_json(sample, tmp_path):
     with open(other, "w") as fh:
         json.dump(data, fh)
     _fails(bpy.ops.linepose.import_pairs, f"for a 640x{data['image']['height']} image", filepath=other)
+    data["image"]["width"] = bpy.context.scene.linepose.photos[0].image.size[0]
+    data["intrinsics"] = {"fx": 900.0, "fy": 950.0}
+    with open(other, "w") as fh:
+        json.dump(data, fh)
+    _fails(bpy.ops.linepose.import_pairs, "needs fx == fy", filepath=other)
