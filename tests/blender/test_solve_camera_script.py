@@ -28,16 +28,20 @@ def _check_saved(path, truth):
     return err
 
 
-def test_wheel_mode_saves_the_active_camera(linepose, tmp_path):
+@pytest.mark.parametrize("extra, how", [
+    ([], "installed linepose-0.1.0.zip as bl_ext.user_default.linepose"),
+    (["--from-repo"], "registered from the source tree"),
+])
+def test_wheel_mode_saves_the_active_camera(linepose, tmp_path, extra, how):
     d = copy_sample(tmp_path)
     truth = load_json(os.path.join(d, "truth.json"))["cameras"]["photo"]
     out = os.path.join(str(tmp_path), "out.blend")
     proc = subprocess.run([sys.executable, SCRIPT, "--blend", os.path.join(d, "building.blend"),
                            "--photo", os.path.join(d, "photo.jpg"), "--pairs", os.path.join(d, "photo_pairs.json"),
-                           "--save", out], capture_output=True, text=True, timeout=300, check=False)
+                           "--save", out, *extra], capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert f"saved: {out}" in proc.stdout
-    assert "installed linepose-0.1.0.zip as bl_ext.user_default.linepose" in proc.stdout
+    assert how in proc.stdout
     err = _check_saved(out, truth)
     print(f"\n[solve_camera.py] camera centre error {err:.3f} m")
 
