@@ -27,6 +27,7 @@ Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
+import atexit
 import importlib
 import importlib.util
 import os
@@ -85,8 +86,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def isolated_user_dirs() -> str:
-    """Point the wheel's Blender user folders at a temporary directory; must run before ``import bpy``."""
+    """Point the wheel's Blender user folders at a temporary directory (removed at exit); must run before
+    ``import bpy``."""
     user = tempfile.mkdtemp(prefix="linepose-user-")
+    atexit.register(shutil.rmtree, user, True)
     os.environ["BLENDER_USER_RESOURCES"] = user
     for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
                      ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
