@@ -151,10 +151,10 @@ def _draw(context):
         enabled = pi is None or photo.pairs[pi].enabled
         hover = STATE["running"] and STATE["hover_uid"] == line.uid
         if k == active_i:
-            draw_segments([(a, b)], (0, 0, 0), 7.0 * ui, alpha=0.6)
-            draw_segments([(a, b)], common.ACTIVE, 4.5 * ui)
-        elif hover or line.select:
-            draw_segments([(a, b)], (0, 0, 0), 5.0 * ui, alpha=0.5)
+            draw_segments([(a, b)], (0, 0, 0), 8.0 * ui, alpha=0.7)
+            draw_segments([(a, b)], common.ACTIVE, 5.5 * ui)
+        else:
+            draw_segments([(a, b)], (0, 0, 0), (6.5 if hover or line.select else 5.0) * ui, alpha=0.7)
         draw_segments([(a, b)], col, 2.5 * ui, alpha=1.0 if enabled else 0.45)
         (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
         if pi is not None:
