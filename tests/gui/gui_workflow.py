@@ -137,7 +137,7 @@ def step_add_photo():
     space = v3d.spaces.active
     space.shading.show_xray = True
     r3d = space.region_3d
-    from mathutils import Euler, Vector
+    from mathutils import Euler
     r3d.view_perspective = 'PERSP'
     r3d.view_rotation = Euler((np.radians(75), 0, np.radians(-25)), 'XYZ').to_quaternion()
     b = bpy.data.objects["Building"]
@@ -478,7 +478,8 @@ def build_steps():
               (enter_edit_mode, 1.0)]
     for k in range(len(STATE["todo"])):
         steps += [(lambda k=k: pick_edge(k), 1.0), (lambda k=k: click_edge(k), 1.0), (lambda k=k: press_pair(k), 1.2)]
-    steps += [(show_3d_sidebar, 1.0), (after_pairs, 1.0), (solve, 1.0), (after_solve, 1.0), (camera, 1.5), (after_camera, 1.0), (finish, 0.5)]
+    steps += [(show_3d_sidebar, 1.0), (after_pairs, 1.0), (solve, 1.0), (after_solve, 1.0), (camera, 1.5),
+              (after_camera, 1.0), (finish, 0.5)]
     return steps
 
 
