@@ -38,7 +38,7 @@ def _args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--size", type=int, default=1024, help="bake size for the accuracy figures")
     p.add_argument("--speed-size", type=int, default=2048)
-    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--trials", type=int, default=10)
     p.add_argument("--noise", type=float, default=1.0)
     p.add_argument("--seam-px", type=int, default=6)
     p.add_argument("--repeat", type=int, default=3)
@@ -264,18 +264,21 @@ def main(argv):
 
     # === 4. speed =======================================================================================
     S = a.speed_size
-    t_lp, t_base = [], []
+    t_lp, t_base, t_bake = [], [], []
     for k in range(a.repeat if "4" in a.sections else 0):
         t = time.perf_counter()
         do_bake([tv], S, os.path.join(out, "speed.png"))
         t_lp.append(time.perf_counter() - t)
-        t_base.append(plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain.png")))
+        total, bake_only = plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain.png"))
+        t_base.append(total)
+        t_bake.append(bake_only)
     m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
     print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
     print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
           f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
-    print(f"   plain Cycles EMIT bake of the same object + PNG save: {m_base:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)})")
+    print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
+          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
+          f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
     print(f"   ratio {m_lp / m_base:.2f}x (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
     print(f"\noutputs in {out}", flush=True)
     return 0
@@ -329,7 +332,8 @@ def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):
 
 
 def plain_emit_bake(bpy, scene, obj, size, path):
-    """Seconds for a plain EMIT bake (the photo as emission through the UV map) at size² + saving the PNG."""
+    """A plain EMIT bake (the photo as emission through the UV map) at size² and saving it as an 8-bit PNG
+    (Standard view transform, no dither: the same file LinePose writes). Returns (total s, bake-only s)."""
     img_photo = bpy.data.images.load(os.path.join(SAMPLE, "photo.jpg"), check_existing=True)
 
     def build(nt, sock):
@@ -338,16 +342,19 @@ def plain_emit_bake(bpy, scene, obj, size, path):
         nt.links.new(t.outputs["Color"], sock)
 
     mat = _emit_material(bpy, "bench plain", build)
+    vs, r = scene.view_settings, scene.render
+    vs.view_transform, vs.look, vs.exposure, vs.gamma = 'Standard', 'None', 0.0, 1.0
+    r.dither_intensity = 0.0
+    r.image_settings.file_format, r.image_settings.color_mode, r.image_settings.color_depth = 'PNG', 'RGB', '8'
     t0 = time.perf_counter()
     img = bpy.data.images.new("bench plain", size, size, alpha=True, float_buffer=True)
     _run_emit_bake(bpy, scene, obj, mat, img)
-    img.filepath_raw = path
-    img.file_format = 'PNG'
-    img.save()
+    t1 = time.perf_counter()
+    img.save_render(path, scene=scene)
     dt = time.perf_counter() - t0
     bpy.data.materials.remove(mat)
     bpy.data.images.remove(img)
-    return dt
+    return dt, t1 - t0
 
 
 def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, out):

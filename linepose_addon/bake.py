@@ -24,9 +24,9 @@ from .projection import (
     PhotoView,
     ProjectionError,
     ProjectionOptions,
-    _raster,
     blend_nodes,
     build_views,
+    raster_mask,
 )
 
 SENTINEL = 1000.0  # emitted where no photo sees the surface (photo colours are <= 1)
@@ -63,16 +63,32 @@ class BakeResult:
 
 
 def srgb_encode(c: np.ndarray) -> np.ndarray:
-    """Scene-linear -> sRGB-encoded, clipped to [0, 1] (same dtype as the input when it is float32)."""
-    c = np.clip(np.asarray(c), 0.0, 1.0)
+    """Scene-linear -> sRGB-encoded, clipped to [0, 1] (float32 stays float32)."""
+    c = np.asarray(c)
     dt = np.dtype(np.float32) if c.dtype == np.float32 else np.dtype(np.float64)
-    c = c.astype(dt, copy=False)
+    c = np.minimum(np.maximum(c.astype(dt, copy=False), dt.type(0.0)), dt.type(1.0))
     hi = np.power(c, dt.type(1.0 / 2.4))
     hi *= dt.type(1.055)
     hi -= dt.type(0.055)
     low = c <= 0.0031308
     hi[low] = c[low] * dt.type(12.92)
     return hi
+
+
+_LUT_N = 65535
+_LUT = None
+
+
+def srgb_bytes(linear: np.ndarray) -> np.ndarray:
+    """Scene-linear -> 8-bit sRGB codes (uint8) through a 16-bit lookup table (fast for big textures; within
+    one code of the exact rounding)."""
+    global _LUT
+    if _LUT is None:
+        _LUT = np.round(srgb_encode(np.arange(_LUT_N + 1) / _LUT_N) * 255.0).astype(np.uint8)
+    x = np.asarray(linear, dtype=np.float32) * np.float32(_LUT_N)
+    np.minimum(np.maximum(x, np.float32(0.0), out=x), np.float32(_LUT_N), out=x)
+    x += np.float32(0.5)
+    return _LUT[x.astype(np.uint16)]
 
 
 def srgb_decode(c: np.ndarray) -> np.ndarray:
@@ -131,16 +147,14 @@ def uv_island_mask(obj, uv_map: str, size: int) -> np.ndarray:
     me = obj.data
     me.calc_loop_triangles()
     n = len(me.loop_triangles)
-    buf = np.full((size, size), np.inf)
     if n == 0:
-        return buf < np.inf
+        return np.zeros((size, size), dtype=bool)
     loops = np.empty(n * 3, dtype=np.int64)
     me.loop_triangles.foreach_get("loops", loops)
     uv = np.empty(len(me.loops) * 2, dtype=np.float64)
     me.uv_layers[uv_map].uv.foreach_get("vector", uv)
     uv = uv.reshape(-1, 2)[loops].reshape(n, 3, 2) * size
-    _raster(buf, uv[..., 0], uv[..., 1], np.ones((n, 3)))
-    return buf < np.inf
+    return raster_mask(uv[..., 0], uv[..., 1], size, size)
 
 
 # --- the bake ----------------------------------------------------------------------------------------------
@@ -235,8 +249,9 @@ class _State:
             obj.data.uv_layers.active = obj.data.uv_layers[self.active_uv]
 
 
-def _save_png(name: str, rgb_srgb: np.ndarray, path: str) -> bpy.types.Image:
-    h, w = rgb_srgb.shape[:2]
+def _save_png(name: str, codes: np.ndarray, path: str) -> bpy.types.Image:
+    """Save (h, w, 3) uint8 sRGB codes as an 8-bit PNG through a byte image named ``name``."""
+    h, w = codes.shape[:2]
     img = bpy.data.images.get(name)
     if img is not None and (tuple(img.size) != (w, h) or img.is_float or img.source != 'GENERATED'):
         bpy.data.images.remove(img)
@@ -244,16 +259,45 @@ def _save_png(name: str, rgb_srgb: np.ndarray, path: str) -> bpy.types.Image:
     if img is None:
         img = bpy.data.images.new(name, width=w, height=h, alpha=False, float_buffer=False)
     img.colorspace_settings.name = 'sRGB'
+    lut = np.arange(256, dtype=np.float32) / np.float32(255.0)
     px = np.ones((h, w, 4), dtype=np.float32)
-    q = np.clip(rgb_srgb, 0, 1).astype(np.float32) * np.float32(255.0)
-    np.round(q, out=q)
-    q *= np.float32(1.0 / 255.0)
-    px[..., :3] = q
+    px[..., :3] = lut[codes]
     img.pixels.foreach_set(px.ravel())
     img.filepath_raw = path
     img.file_format = 'PNG'
     img.save()
     return img
+
+
+def save_linear_png(scene, img, path: str) -> None:
+    """Save a float image holding scene-linear colours as an 8-bit sRGB PNG (Blender's own conversion, with
+    the Standard view transform, no look, no dither; the scene's settings are put back)."""
+    vs, ds, r = scene.view_settings, scene.display_settings, scene.render
+    fmt = r.image_settings
+    saved = [(vs, k, getattr(vs, k)) for k in ("view_transform", "look", "exposure", "gamma", "use_curve_mapping")
+             if hasattr(vs, k)]
+    if hasattr(vs, "use_white_balance"):
+        saved.append((vs, "use_white_balance", vs.use_white_balance))
+    saved += [(ds, "display_device", ds.display_device), (r, "dither_intensity", r.dither_intensity)]
+    saved += [(fmt, k, getattr(fmt, k)) for k in ("file_format", "color_mode", "color_depth", "compression")]
+    try:
+        ds.display_device = 'sRGB'
+        vs.view_transform = 'Standard'
+        vs.look = 'None'
+        vs.exposure, vs.gamma, vs.use_curve_mapping = 0.0, 1.0, False
+        if hasattr(vs, "use_white_balance"):
+            vs.use_white_balance = False
+        r.dither_intensity = 0.0
+        fmt.file_format = 'PNG'
+        fmt.color_mode = 'RGB'
+        fmt.color_depth = '8'
+        fmt.compression = 15
+        if img.colorspace_settings.name != 'Linear Rec.709':
+            img.colorspace_settings.name = 'Linear Rec.709'
+        img.save_render(path, scene=scene)
+    finally:
+        for owner, k, v in reversed(saved):
+            setattr(owner, k, v)
 
 
 def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
@@ -310,10 +354,12 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
         progress(0.85, "writing images")
         px = np.empty(size * size * 4, dtype=np.float32)
         target.pixels.foreach_get(px)
+    except BaseException:
+        bpy.data.images.remove(target)
+        raise
     finally:
         state.restore()
         bpy.data.materials.remove(mat)
-        bpy.data.images.remove(target)
         for ng in groups:
             if ng.users == 0:
                 for n in ng.nodes:
@@ -328,15 +374,23 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     uncovered = rgb[..., 0] > SENTINEL * 0.5
     islands = uv_island_mask(obj, uv_map, size)
     covered = islands & ~uncovered
-    fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64))
-    linear = np.maximum(rgb, 0.0)
-    linear[uncovered] = fill_lin.astype(np.float32)
+    fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
+    np.maximum(rgb, np.float32(0.0), out=rgb)
+    rgb[uncovered] = fill_lin
+    px[..., 3] = 1.0
+    try:
+        target.colorspace_settings.name = 'Linear Rec.709'
+        target.pixels.foreach_set(px.ravel())
+        save_linear_png(scene, target, out_path)
+    finally:
+        bpy.data.images.remove(target)
+    linear = rgb
     stem = os.path.splitext(os.path.basename(out_path))[0]
-    image = _save_png(stem, srgb_encode(linear), out_path)
-    image.filepath = out_path
+    image = bpy.data.images.load(out_path, check_existing=False)
+    image.name = stem
     mask_path = None
     if opt.mask_path:
-        m = np.repeat(covered[..., None].astype(np.float32), 3, axis=-1)
+        m = np.repeat(covered[..., None].astype(np.uint8) * np.uint8(255), 3, axis=-1)
         mimg = _save_png(os.path.splitext(os.path.basename(opt.mask_path))[0], m, opt.mask_path)
         bpy.data.images.remove(mimg)
         mask_path = opt.mask_path

@@ -253,6 +253,38 @@ def _raster(buf: np.ndarray, sx: np.ndarray, sy: np.ndarray, iw: np.ndarray, sma
         np.copyto(sub, np.minimum(sub, d), where=inside)
 
 
+def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
+    """(H, W) bool: pixel centres inside (or on an edge of) any of the screen triangles (T, 3) — scanline
+    spans of all triangles at once (row 0 = bottom, pixel centres at +0.5)."""
+    if len(sx) == 0:
+        return np.zeros((H, W), dtype=bool)
+    r0 = np.maximum(np.ceil(sy.min(axis=1) - 0.5).astype(np.int64), 0)
+    r1 = np.minimum(np.floor(sy.max(axis=1) - 0.5).astype(np.int64), H - 1)
+    n = np.maximum(r1 - r0 + 1, 0)
+    tri = np.repeat(np.arange(len(sx)), n)
+    row = r0[tri] + (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n))
+    yc = row + 0.5
+    xl = np.full(len(row), np.inf)
+    xr = np.full(len(row), -np.inf)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        x0, y0, x1, y1 = sx[tri, a], sy[tri, a], sx[tri, b], sy[tri, b]
+        lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
+        span = (yc >= lo) & (yc <= hi)
+        dy = np.where(y1 != y0, y1 - y0, 1.0)
+        x = np.where(y1 != y0, x0 + (yc - y0) * (x1 - x0) / dy, np.minimum(x0, x1))
+        xe = np.where(y1 != y0, x, np.maximum(x0, x1))
+        xl = np.where(span, np.minimum(xl, np.minimum(x, xe)), xl)
+        xr = np.where(span, np.maximum(xr, np.maximum(x, xe)), xr)
+    c0 = np.maximum(np.ceil(xl - 0.5), 0)
+    c1 = np.minimum(np.floor(xr - 0.5), W - 1)
+    ok = np.isfinite(xl) & (c1 >= c0)
+    row, c0, c1 = row[ok], c0[ok].astype(np.int64), c1[ok].astype(np.int64)
+    m = H * (W + 1)
+    cover = (np.bincount(row * (W + 1) + c0, minlength=m)
+             - np.bincount(row * (W + 1) + c1 + 1, minlength=m)).reshape(H, W + 1)
+    return np.cumsum(cover, axis=1)[:, :W] > 0
+
+
 def _min3(a: np.ndarray) -> np.ndarray:
     p = np.pad(a, 1, mode="edge")
     out = a.copy()
@@ -329,8 +361,9 @@ def _store_image(name: str, rgba: np.ndarray) -> bpy.types.Image:
     if img is None:
         img = bpy.data.images.new(name, width=w, height=h, alpha=True, float_buffer=True)
     img.colorspace_settings.is_data = True
+    img.alpha_mode = 'CHANNEL_PACKED'  # alpha is data (edge distance), never multiplied into the colour
     if hasattr(img, "use_half_precision"):
-        img.use_half_precision = False
+        img.use_half_precision = True  # depth to ~0.1 %, edge distances (small integers) exact
     img.pixels.foreach_set(rgba.astype(np.float32).ravel())
     img.update()
     img.file_format = 'OPEN_EXR'
@@ -343,12 +376,11 @@ def _store_image(name: str, rgba: np.ndarray) -> bpy.types.Image:
 
 def depth_image(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | None = None,
                 A: np.ndarray | None = None) -> bpy.types.Image:
-    """The float image (R = depth, G = distance to depth edges) the projection group reads."""
+    """The float image (RGB = depth, A = distance to depth edges) the projection group reads."""
     depth, dist = depth_map(view, depsgraph, opts=opts, A=A)
-    rgba = np.zeros(depth.shape + (4,), dtype=np.float32)
-    rgba[..., 0] = depth
-    rgba[..., 1] = dist
-    rgba[..., 3] = 1.0
+    rgba = np.empty(depth.shape + (4,), dtype=np.float32)
+    rgba[..., :3] = depth[..., None]
+    rgba[..., 3] = dist
     return _store_image(f"{DEPTH_PREFIX} {view.name}", rgba)
 
 
@@ -464,9 +496,8 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
     b._feed(photo.inputs["Vector"], uvv)
     dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='EXTEND')
     b._feed(dtex.inputs["Vector"], uvv)
-    sepc = b.node("ShaderNodeSeparateColor", mode='RGB')
-    b._feed(sepc.inputs[0], dtex.outputs["Color"])
-    d_map, edge_dist = sepc.outputs[0], sepc.outputs[1]
+    # grey colour -> float is the depth itself (R = G = B); alpha is the distance to depth edges
+    d_map, edge_dist = dtex.outputs["Color"], dtex.outputs["Alpha"]
 
     # visibility: depth w = -Z must be in front (w > 0) and not behind the depth map:
     # w < d (1 + rel) + abs  <=>  Z > -d (1 + rel) - abs

@@ -206,11 +206,16 @@ def test_sample_bake_matches_true_texture_and_respects_occlusion(mods, sample_sc
     assert not [m for m in bpy.data.materials if "temporary" in m.name]
     for p in (out, mask):
         img = bpy.data.images.load(p)
-        assert tuple(img.size) == (N, N)
+        assert tuple(img.size) == (N, N) and not img.is_float
+        m = np.empty(N * N * 4, np.float32)
+        img.pixels.foreach_get(m)
+        m = m.reshape(N, N, 4)
         if p == mask:
-            m = np.empty(N * N * 4, np.float32)
-            img.pixels.foreach_get(m)
-            assert np.array_equal(m.reshape(N, N, 4)[..., 0] > 0.5, res.covered)
+            assert np.array_equal(m[..., 0] > 0.5, res.covered)
+        else:  # the PNG holds the sRGB encoding of the baked linear colours
+            codes = np.round(m[..., :3] * 255)
+            assert np.abs(codes - bake.srgb_bytes(res.linear)).max() <= 1
+            assert np.abs(codes - np.round(bake.srgb_encode(res.linear) * 255)).max() <= 1
     # accuracy against the true texture on the covered texels
     T = _texture(os.path.join(d, truth["texture"]), N)
     B = np.round(bake.srgb_encode(res.linear) * 255) / 255
