@@ -11,7 +11,7 @@ import bpy
 
 from .operators.draw import STATE
 from .overlay.common import pair_maps
-from .properties import active_photo
+from .properties import LinePoseError, active_photo, photo_intrinsics
 
 
 def _op_registered(idname):
@@ -93,10 +93,21 @@ def draw_photo(self, context):
         _no_photo(layout)
         return
     layout.prop(photo, "image")
-    if photo.image is not None and photo.image.size[0] > 0:
-        layout.label(text=f"{photo.image.size[0]} × {photo.image.size[1]} px")
-    box = layout.box()
-    box.label(text="Intrinsics", icon='CAMERA_DATA')
+    try:
+        K = photo_intrinsics(photo)
+    except LinePoseError as exc:
+        layout.label(text=str(exc), icon='ERROR')
+        return
+    layout.label(text=f"{K.width} × {K.height} px · focal {K.fx:.1f} px", icon='CAMERA_DATA')
+
+
+def draw_intrinsics(self, context):
+    layout = self.layout
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
+    box = layout.column()
     box.prop(photo, "focal_unit", expand=True)
     if photo.focal_unit == 'MM':
         box.prop(photo, "focal_mm")
@@ -129,14 +140,22 @@ def draw_lines(self, context):
     row.prop(settings, "snap_edges", text="Snap", toggle=True, icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
     layout.label(text=f"2D lines ({len(photo.lines_2d)})")
     row = layout.row()
-    row.template_list("LINEPOSE_UL_lines_2d", "", photo, "lines_2d", photo, "active_line_2d_index", rows=3)
+    row.template_list("LINEPOSE_UL_lines_2d", "", photo, "lines_2d", photo, "active_line_2d_index", rows=2)
     col = row.column(align=True)
     col.operator("linepose.remove_line_2d", text="", icon='REMOVE')
     col.operator("linepose.snap_line_2d", text="", icon='SNAP_ON')
-    layout.label(text=f"3D lines ({len(photo.lines_3d)})")
-    layout.operator("linepose.add_lines_3d", icon='EDGESEL')
+    layout.operator("linepose.add_lines_3d", text=f"Add 3D Lines from Selection ({len(photo.lines_3d)})",
+                    icon='EDGESEL')
+
+
+def draw_lines_3d(self, context):
+    layout = self.layout
+    photo = active_photo(context)
+    if photo is None:
+        _no_photo(layout)
+        return
     row = layout.row()
-    row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=3)
+    row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=2)
     col = row.column(align=True)
     col.operator("linepose.remove_line_3d", text="", icon='REMOVE')
 
@@ -220,20 +239,22 @@ def draw_io(self, context):
 
 
 _SECTIONS = (
-    # (id, label, draw, default closed)
-    ("photo", "Photo", draw_photo, False),
-    ("lines", "Lines", draw_lines, False),
-    ("pairs", "Pairs", draw_pairs, False),
-    ("solve", "Solve", draw_solve, False),
-    ("camera", "Camera & Texture", draw_camera, False),
-    ("io", "Import / Export", draw_io, True),
+    # (id, label, draw, default closed, parent id)
+    ("photo", "Photo", draw_photo, False, None),
+    ("intrinsics", "Intrinsics", draw_intrinsics, True, "photo"),
+    ("lines", "Lines", draw_lines, False, None),
+    ("lines_3d", "3D Lines", draw_lines_3d, True, "lines"),
+    ("pairs", "Pairs", draw_pairs, False, None),
+    ("solve", "Solve", draw_solve, False, None),
+    ("camera", "Camera & Texture", draw_camera, False, None),
+    ("io", "Import / Export", draw_io, True, None),
 )
 
 
 def _make_panels():
     classes = []
     for space, tag in (('IMAGE_EDITOR', "image"), ('VIEW_3D', "view3d")):
-        for sid, label, fn, closed in _SECTIONS:
+        for sid, label, fn, closed, parent in _SECTIONS:
             attrs = {
                 "bl_idname": f"LINEPOSE_PT_{tag}_{sid}",
                 "bl_label": label,
@@ -243,6 +264,8 @@ def _make_panels():
             }
             if closed:
                 attrs["bl_options"] = {'DEFAULT_CLOSED'}
+            if parent:
+                attrs["bl_parent_id"] = f"LINEPOSE_PT_{tag}_{parent}"
             classes.append(type(f"LINEPOSE_PT_{tag}_{sid}", (_LinePosePanel, bpy.types.Panel), attrs))
     return tuple(classes)
 

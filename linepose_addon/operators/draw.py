@@ -105,7 +105,8 @@ def snap_line(scene, photo, line):
     if res.snapped:
         line.p1 = tuple(res.p1)
         line.p2 = tuple(res.p2)
-    return res.reason
+        return f"line {line.uid} {res.reason}, moved {max(res.shift_px):.1f} px"
+    return f"line {line.uid} kept as drawn: {res.reason}"
 
 
 # --- live solve -------------------------------------------------------------------------------------------------
