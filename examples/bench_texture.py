@@ -45,6 +45,8 @@ def _args(argv):
     p.add_argument("--seed", type=int, default=11)
     p.add_argument("--world", default="edge", choices=("edge", "visible"),
                    help="world line of a pair: the whole mesh edge or only its visible piece")
+    p.add_argument("--ml-reference", action="store_true",
+                   help="also bake from the pose refined on the ML line cost (needs SciPy; reference only)")
     p.add_argument("--sections", default="1234", help="which figures to measure, e.g. 14")
     p.add_argument("--out", default=None, help="folder for the baked PNGs (default: a temporary folder)")
     return p.parse_args(argv[1:])
@@ -191,7 +193,7 @@ def main(argv):
     c1 = truth["cameras"][name1]
     K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
     W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
-    diffs, rows = [], []
+    diffs, rows, ml_diffs = [], [], []
     for trial in range(a.trials if "1" in a.sections else 0):
         pairs = make_sample.make_pairs(obj, [obj, bpy.data.objects["GardenWall"]],
                                        Matrix(c1["matrix_world"]), K, W, Hh, rng, a.noise,
@@ -213,20 +215,37 @@ def main(argv):
         both = r_s.covered & r_true.covered
         p_true, p_s = psnr(B_true, both), psnr(B_s, both)
         diffs.append(p_true - p_s)
-        rows.append((trial, len(pairs), res.rms_px, pos_err, p_true, p_s, r_s.coverage))
+        p_ml = float("nan")
+        if a.ml_reference:
+            # reference only: the same pairs refined on the ML cost of line pairs (distance of the drawn 2D
+            # endpoints to the projected 3D line), to tell solver accuracy from projection accuracy
+            Rm, tm = ml_refine(np, res.rotation, res.translation, res.intrinsics, doc["pairs"])
+            photo.rotation = [float(v) for v in Rm.ravel()]
+            photo.translation = [float(v) for v in tm]
+            headless.create_or_update_camera(scene, photo)
+            bpy.context.view_layer.update()
+            r_m = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"ml_{trial}.png"))
+            p_ml = psnr(srgb(r_m), both)
+            ml_diffs.append(p_true - p_ml)
+        rows.append((trial, len(pairs), res.rms_px, pos_err, p_true, p_s, p_ml))
         bpy.data.objects.remove(photo.camera)
     if "1" not in a.sections:
         diffs = [float("nan")]
     print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
           f"(solve from {a.noise:g} px line noise):")
-    print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB")
-    for t, n, rms, pe, pt, ps, _cov in rows:
-        print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}")
+    print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB"
+          + ("  PSNR_ML_ref  diff_dB" if a.ml_reference else ""))
+    for t, n, rms, pe, pt, ps, pm in rows:
+        extra = f"  {pm:11.2f}  {pt - pm:7.3f}" if a.ml_reference else ""
+        print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}{extra}")
     print(f"   PSNR on all covered texels: true camera {psnr(B_true, r_true.covered):.2f} dB "
           f"(coverage {100 * r_true.coverage:.1f} %)")
     mean_d = statistics.mean(diffs)
     print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
           f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
+    if ml_diffs:
+        print(f"   reference, same pairs refined on the ML line cost: mean loss {statistics.mean(ml_diffs):.3f} dB, "
+              f"median {statistics.median(ml_diffs):.3f} dB, max {max(ml_diffs):.3f} dB", flush=True)
 
     # === 2. occlusion ===================================================================================
     facing_hidden = H1            # in frame but hidden by geometry or facing away
@@ -282,6 +301,27 @@ def main(argv):
     print(f"   ratio {m_lp / m_base:.2f}x (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
     print(f"\noutputs in {out}", flush=True)
     return 0
+
+
+def ml_refine(np, R, t, K, pairs):
+    """Pose refined (SciPy least squares) on the distances of the drawn 2D endpoints to the projected 3D line."""
+    from scipy.optimize import least_squares
+    from scipy.spatial.transform import Rotation
+
+    L2 = np.array([p["image"] for p in pairs], float)
+    L3 = np.array([p["world"] for p in pairs], float)
+
+    def residuals(x):
+        Rm = Rotation.from_rotvec(x[:3]).as_matrix()
+        Xc = L3.reshape(-1, 3) @ Rm.T + x[3:]
+        uv = np.stack([K.fx * Xc[:, 0] / Xc[:, 2] + K.cx, K.fy * Xc[:, 1] / Xc[:, 2] + K.cy], -1).reshape(-1, 2, 2)
+        d = uv[:, 1] - uv[:, 0]
+        n = np.stack([-d[:, 1], d[:, 0]], -1) / np.linalg.norm(d, axis=1)[:, None]
+        return np.einsum("nk,nek->ne", n, L2 - uv[:, None, 0]).ravel()
+
+    x0 = np.r_[Rotation.from_matrix(np.asarray(R)).as_rotvec(), np.asarray(t)]
+    x = least_squares(residuals, x0, method="lm").x
+    return Rotation.from_rotvec(x[:3]).as_matrix(), x[3:]
 
 
 def seam_band(np, a, b, px):
