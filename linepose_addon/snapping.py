@@ -133,14 +133,17 @@ def _tls_line(pts: np.ndarray, w: np.ndarray):
 
 def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
                    min_contrast: float = 0.04, max_angle_deg: float = 12.0,
-                   min_coverage: float = 0.5) -> SnapResult:
+                   min_coverage: float = 0.5, proximity: float = 0.35, ambiguity: float = 0.8) -> SnapResult:
     """Snap a drawn segment to the strongest straight intensity edge nearby.
 
     image: (H, W) gray or (H, W, C) colour float array, row 0 = top, values ~0..1.
     p1, p2: (2,) drawn endpoints in pixels.
     search_px: how far (perpendicular) from the drawn segment an edge may be. min_contrast: smallest
     intensity step (0..1) treated as an edge. max_angle_deg: largest turn allowed. min_coverage: fraction of
-    the segment's length that must be supported by edge points.
+    the segment's length that must be supported by edge points. proximity: σ of the preference for edges
+    near the drawn segment, as a fraction of search_px (0: no preference, the strongest edge wins).
+    ambiguity: if another edge more than 1.5 px away scores at least this fraction of the best one, the
+    segment is kept as drawn (1: never).
     """
     gray = np.asarray(image)
     p1 = np.asarray(p1, dtype=np.float64).reshape(2)
@@ -174,13 +177,15 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         s = rel @ n
         cos_ok = np.abs(normal @ n) >= np.cos(np.radians(max_angle_deg + 10.0))
         sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
-        pts, mag, t = pts[sel], mag[sel], t[sel]
+        pts, mag, t, s = pts[sel], mag[sel], t[sel], s[sel]
     if len(pts) < 5:
         return keep("no clear edge near the segment")
 
     # RANSAC (deterministic) for the strongest straight edge. Score: per 1-px bin along the segment, the
     # strongest inlier edge point — a line continuous over the whole segment beats a few strong bits
-    # (e.g. the staggered joints of a brick texture).
+    # (e.g. the staggered joints of a brick texture) — weighted by its nearness to the drawn segment
+    # (the user drew close to the edge they mean: a parallel edge 4 px away must be much stronger to win).
+    near = mag * np.exp(-0.5 * (s / (proximity * search_px)) ** 2) if proximity > 0 else mag
     nb = max(1, int(np.ceil(length)))
     tbin = np.clip(np.floor(t).astype(int), 0, nb - 1)
     rng = np.random.default_rng(12345)
@@ -190,6 +195,8 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
     n_hyp = min(300, k * (k - 1) // 2)
     ii = rng.integers(0, k, size=(n_hyp, 2))
     binmax = np.zeros(nb)
+    mid = p1 + 0.5 * v
+    scores, offsets = [], []
     for a, b in ii:
         if a == b:
             continue
@@ -204,12 +211,22 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         r = np.abs((pts - pts[a]) @ nn)
         inl = r <= inl_tol
         binmax[:] = 0.0
-        np.maximum.at(binmax, tbin[inl], mag[inl])
+        np.maximum.at(binmax, tbin[inl], near[inl])
         score = binmax.sum()
+        scores.append(score)
+        offsets.append(float((mid - pts[a]) @ nn))
         if score > best_score:
             best_score, best = score, (pts[a].copy(), dd)
     if best is None:
         return keep("no straight edge along the segment")
+    if ambiguity < 1.0:
+        scores, offsets = np.array(scores), np.array(offsets)
+        nn0 = np.array([-best[1][1], best[1][0]])
+        off0 = float((mid - best[0]) @ nn0)
+        other = np.abs(np.abs(offsets) - abs(off0)) > 1.5
+        other &= np.abs(offsets - off0) > 1.5
+        if np.any(other) and scores[other].max() >= ambiguity * best_score:
+            return keep("two similar edges nearby (ambiguous)")
     c, dd = best
     wts = np.ones(k)
     inl = np.zeros(k, dtype=bool)

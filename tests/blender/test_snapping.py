@@ -147,6 +147,22 @@ def test_strongest_of_two_parallel_edges():
     assert abs(r.p1[0] - 44.0) < 0.2
 
 
+def test_near_edge_preferred_and_ambiguous_kept():
+    # two equally strong steps at x = 40 and x = 46
+    w = h = 100
+    x = np.arange(w) + 0.5
+    row = 0.1 + 0.4 * (x > 40.0) + 0.4 * (x > 46.0)
+    img = np.tile(row, (h, 1))
+    r = snapping.refine_segment(img, (41.2, 10.0), (41.0, 90.0))
+    assert r.snapped, r.reason
+    assert abs(r.p1[0] - 40.0) < 0.2 and abs(r.p2[0] - 40.0) < 0.2
+    r = snapping.refine_segment(img, (44.8, 10.0), (45.0, 90.0))
+    assert r.snapped and abs(r.p1[0] - 46.0) < 0.2
+    r = snapping.refine_segment(img, (43.0, 10.0), (43.0, 90.0))     # half-way: cannot tell which one
+    assert not r.snapped and "ambiguous" in r.reason
+    assert np.allclose(r.p1, (43.0, 10.0))
+
+
 def test_short_or_outside_segment_unchanged():
     img, _ = _scene(seed=1)
     assert not snapping.refine_segment(img, (10, 10), (12, 11)).snapped
