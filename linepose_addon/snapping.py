@@ -204,8 +204,8 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         ln = np.hypot(*dd)
         if ln < 0.25 * length:
             continue
-        dd = dd / ln
-        if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
+        dd = dd / ln if (pts[b] - pts[a]) @ d >= 0 else -dd / ln   # oriented like the drawn segment
+        if dd @ d < np.cos(np.radians(max_angle_deg)):
             continue
         nn = np.array([-dd[1], dd[0]])
         r = np.abs((pts - pts[a]) @ nn)
@@ -223,8 +223,7 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         scores, offsets = np.array(scores), np.array(offsets)
         nn0 = np.array([-best[1][1], best[1][0]])
         off0 = float((mid - best[0]) @ nn0)
-        other = np.abs(np.abs(offsets) - abs(off0)) > 1.5
-        other &= np.abs(offsets - off0) > 1.5
+        other = np.abs(offsets - off0) > 1.5
         if np.any(other) and scores[other].max() >= ambiguity * best_score:
             return keep("two similar edges nearby (ambiguous)")
     c, dd = best
