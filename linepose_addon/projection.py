@@ -14,14 +14,16 @@ For each photo (a ``PhotoView``: the image and the Blender camera that sees it):
    DEVELOPERS.md). Nothing is interpolated per vertex, so large faces stay perspective-correct.
 2. **Visibility.** A depth map of every visible mesh in the scene (the object itself included, so it
    shadows itself) is rasterised with NumPy through the same matrix at the photo's resolution, min-filtered over
-   3×3 pixels so occluder edges are treated conservatively, and stored in a float image (R = depth). The shader
-   reads it at the point's photo pixel (closest pixel) and keeps the photo only where
-   ``w <= depth·(1 + rel_bias) + abs_bias``; faces turned away from the camera (true normal · direction to the
-   camera <= 0) and points outside the frame or behind the camera get weight 0.
-3. **Weights** (for blending several photos): visibility × a ramp over the first ``feather_px`` pixels from the
-   frame border and from depth discontinuities (G channel of the depth image: distance in pixels to the nearest
-   depth edge, so seams are feathered) × a ramp over grazing angles × ``(cosθ · (f/w)²)^power`` — the number of
-   photo pixels per square metre of surface, i.e. the image resolution on the surface.
+   3×3 pixels so occluder edges are treated conservatively, and stored in a half-float image (RGB = depth,
+   A = distance in pixels to the nearest depth discontinuity). The shader reads it at the point's photo pixel
+   (closest pixel) and keeps the photo only where ``w <= depth·(1 + rel_bias) + abs_bias``; faces turned away
+   from the camera (cosine of the true normal with the direction to the camera <= ``min_cos``) and points
+   outside the frame or behind the camera get weight 0.
+3. **Weights** (only built when several photos are blended; one photo alone only needs ``Weight > 0``):
+   visibility × a ramp over the first ``feather_px`` pixels from the frame border and from depth discontinuities
+   (so seams are feathered) × a ramp over grazing angles × ``(cosθ · (f/w)²)^power`` — the number of photo
+   pixels per square metre of surface, i.e. the image resolution on the surface. Every factor is > 0 wherever
+   the photo sees the point, so the blended coverage is exactly the union of the single-photo coverages.
 
 The projection material shows ``Σ wᵢ cᵢ / Σ wᵢ`` as emission where ``Σ wᵢ > 0`` and the object's original
 material (or a fill colour) elsewhere, in Material Preview and in renders. Re-running after a new solve rebuilds
@@ -494,7 +496,8 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
 
     photo = b.node("ShaderNodeTexImage", image=view.image, interpolation='Linear', extension='EXTEND')
     b._feed(photo.inputs["Vector"], uvv)
-    dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='EXTEND')
+    # CLIP: outside the frame the depth reads 0, which fails the visibility test below (the in-frame test)
+    dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='CLIP')
     b._feed(dtex.inputs["Vector"], uvv)
     # grey colour -> float is the depth itself (R = G = B); alpha is the distance to depth edges
     d_map, edge_dist = dtex.outputs["Color"], dtex.outputs["Alpha"]
@@ -503,18 +506,23 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
     # w < d (1 + rel) + abs  <=>  Z > -d (1 + rel) - abs
     neg_thr = b.math("MULTIPLY_ADD", d_map, -(1.0 + opts.rel_bias), -opts.abs_bias)
     vis = b.math("MULTIPLY", b.math("GREATER_THAN", Z, neg_thr), b.math("LESS_THAN", Z, -1e-4))
-    # feathering: frame border and depth edges (0 outside the frame and on depth edges)
-    F = max(opts.feather_px, 1e-3)
-    bu = b.math("MULTIPLY", b.math("MINIMUM", u, b.math("SUBTRACT", 1.0, u)), w_px / F, clamp=True)
-    bv = b.math("MULTIPLY", b.math("MINIMUM", v, b.math("SUBTRACT", 1.0, v)), h_px / F, clamp=True)
-    be = b.math("MULTIPLY", edge_dist, 1.0 / F, clamp=True)
-    # view angle: ramp from min_cos to ramp_cos
     to_cam = b.vmath("NORMALIZE", b.vmath("SUBTRACT", tuple(C), P))
     cos = b.vmath("DOT_PRODUCT", geo.outputs["True Normal"], to_cam)
-    k = 1.0 / (opts.ramp_cos - opts.min_cos)
-    ramp = b.math("MULTIPLY_ADD", cos, k, -opts.min_cos * k, clamp=True)
-    weight = b.math("MULTIPLY", b.math("MULTIPLY", vis, b.math("MULTIPLY", bu, bv)), b.math("MULTIPLY", be, ramp))
-    if weighted:
+    if not weighted:
+        # one photo alone: only Weight > 0 matters (same support as the weighted form below)
+        weight = b.math("MULTIPLY", vis, b.math("GREATER_THAN", cos, opts.min_cos))
+    else:
+        # feathering: frame border (0 at the border) and depth edges (from 1/(F+1) on an edge pixel to 1 at
+        # F pixels away; never 0, so the support is the same as without feathering)
+        F = max(opts.feather_px, 1e-3)
+        bu = b.math("MULTIPLY", b.math("MINIMUM", u, b.math("SUBTRACT", 1.0, u)), w_px / F, clamp=True)
+        bv = b.math("MULTIPLY", b.math("MINIMUM", v, b.math("SUBTRACT", 1.0, v)), h_px / F, clamp=True)
+        be = b.math("MULTIPLY_ADD", edge_dist, 1.0 / (F + 1.0), 1.0 / (F + 1.0), clamp=True)
+        # view angle: ramp from min_cos to ramp_cos
+        k = 1.0 / (opts.ramp_cos - opts.min_cos)
+        ramp = b.math("MULTIPLY_ADD", cos, k, -opts.min_cos * k, clamp=True)
+        weight = b.math("MULTIPLY", b.math("MULTIPLY", vis, b.math("MULTIPLY", bu, bv)),
+                        b.math("MULTIPLY", be, ramp))
         # photo pixels per square metre of surface (/1e4): cos · (f / w)^2, raised to ``power``
         fx = abs(ax) * 2.0 * w_px
         ppm = b.math("DIVIDE", -fx / 100.0, Z)
