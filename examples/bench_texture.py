@@ -60,8 +60,7 @@ def main(argv):
     import bpy
     import make_sample
     import numpy as np
-    from mathutils import Matrix, Vector
-    from mathutils.bvhtree import BVHTree
+    from mathutils import Matrix
 
     session = tfp.AddonSession()
     mod = session.module.__name__ + ".linepose_addon."
@@ -113,69 +112,9 @@ def main(argv):
     bpy.context.view_layer.update()
 
     # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
-    def position_map(size):
-        img = bpy.data.images.new("bench positions", size, size, alpha=True, float_buffer=True)
-        img.colorspace_settings.is_data = True
-        mat = bpy.data.materials.new("bench pos")
-        mat.use_nodes = True
-        tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
-        tex.image = img
-        mat.node_tree.nodes.active = tex
-        saved = [s.material for s in obj.material_slots]
-        for s in obj.material_slots:
-            s.material = mat
-        scene.render.engine = 'CYCLES'
-        scene.cycles.samples = 1
-        for o in bpy.context.view_layer.objects:
-            o.select_set(o == obj)
-        bpy.context.view_layer.objects.active = obj
-        bpy.ops.object.bake(type='POSITION', margin=0, use_clear=True, target='IMAGE_TEXTURES', uv_layer="UVMap")
-        px = np.empty(size * size * 4, np.float32)
-        img.pixels.foreach_get(px)
-        for s, m in zip(obj.material_slots, saved):
-            s.material = m
-        bpy.data.materials.remove(mat)
-        bpy.data.images.remove(img)
-        return px.reshape(size, size, 4)[..., :3].astype(np.float64)
-
-    verts, polys = [], []
-    for o in occluders:
-        M = o.matrix_world
-        base = len(verts)
-        verts.extend(M @ v.co for v in o.data.vertices)
-        polys.extend([base + i for i in p.vertices] for p in o.data.polygons)
-    bvh = BVHTree.FromPolygons(verts, polys, epsilon=0.0)
+    bvh = make_sample.scene_bvh(occluders)
     islands = bake.uv_island_mask(obj, "UVMap", N)
-    Pw = position_map(N)
-
-    def true_visibility(view):
-        """(N, N) bool: island texels the true camera sees (in frame, facing it, not hidden)."""
-        A = projection.camera_matrix(view)
-        w, h = view.size
-        C = np.array(view.camera.matrix_world.translation)
-        idx = np.argwhere(islands)
-        P = Pw[idx[:, 0], idx[:, 1]]
-        uv, depth = projection.project_points(A, w, h, P)
-        inframe = (depth > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
-        vis = np.zeros(len(P), bool)
-        hidden = np.zeros(len(P), bool)
-        Cv = Vector(C)
-        for k in np.nonzero(inframe)[0]:
-            d = P[k] - C
-            dist = float(np.linalg.norm(d))
-            dv = Vector(d / dist)
-            loc, nrm, _i, hd = bvh.ray_cast(Cv, dv, dist + 0.05)
-            if loc is None:
-                continue
-            if hd >= dist - (0.01 + 0.002 * dist) and nrm.dot(dv) < 0:
-                vis[k] = True
-            else:
-                hidden[k] = True
-        V = np.zeros((N, N), bool)
-        H = np.zeros((N, N), bool)
-        V[idx[:, 0], idx[:, 1]] = vis
-        H[idx[:, 0], idx[:, 1]] = hidden
-        return V, H
+    Pw = make_sample.texel_positions(scene, obj, N)
 
     def do_bake(views, size, path, samples=1):
         opt = bake.BakeOptions(size=size, samples=samples)
@@ -189,7 +128,7 @@ def main(argv):
     tv = true_views[name1]
     r_true = do_bake([tv], N, os.path.join(out, "true_camera.png"))
     B_true = srgb(r_true)
-    V1, H1 = true_visibility(tv)
+    V1, H1 = make_sample.texel_visibility(bvh, truth["cameras"]["photo"], Pw, islands)
     c1 = truth["cameras"][name1]
     K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
     W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]

@@ -294,7 +294,8 @@ def project(R, t, K, X):
                     axis=-1), Xc[:, 2]
 
 
-def _scene_bvh(objects):
+def scene_bvh(objects):
+    """BVH of the world-space faces of ``objects`` (for ray casting the truth)."""
     verts, polys = [], []
     for obj in objects:
         M = obj.matrix_world
@@ -312,7 +313,7 @@ def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples
     """
     R, t = pose_of(M_cam)
     C = np.array(M_cam.translation)
-    bvh = _scene_bvh(occluders)
+    bvh = scene_bvh(occluders)
     Mw = obj.matrix_world
     pairs = []
     for ei in feature_edges(obj.data):
@@ -358,6 +359,68 @@ def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples
             A, B = A + s0 * (B - A), A + s1 * (B - A)
         pairs.append({"image": img.round(3).tolist(), "world": [A.round(6).tolist(), B.round(6).tolist()]})
     return pairs
+
+
+def texel_positions(scene, obj, size, uv_map="UVMap"):
+    """(size, size, 3) world position of every texel of ``obj``'s UV layout (Cycles POSITION bake, row 0 =
+    bottom); the object's materials are put back."""
+    img = bpy.data.images.new("truth positions", size, size, alpha=True, float_buffer=True)
+    img.colorspace_settings.is_data = True
+    mat = bpy.data.materials.new("truth positions")
+    mat.use_nodes = True
+    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    mat.node_tree.nodes.active = tex
+    saved = [s.material for s in obj.material_slots]
+    for s in obj.material_slots:
+        s.material = mat
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.bake(type="POSITION", margin=0, use_clear=True, target="IMAGE_TEXTURES", uv_layer=uv_map)
+    px = np.empty(size * size * 4, np.float32)
+    img.pixels.foreach_get(px)
+    for s, m in zip(obj.material_slots, saved):
+        s.material = m
+    bpy.data.materials.remove(mat)
+    bpy.data.images.remove(img)
+    return px.reshape(size, size, 4)[..., :3].astype(np.float64)
+
+
+def texel_visibility(bvh, camera, P, islands):
+    """Truth by ray casting from the camera centre to each island texel's world position ``P`` (N, N, 3).
+
+    ``camera``: a truth.json camera entry. Returns (visible, hidden) (N, N) bool: in the frame and seen (the
+    first hit is the texel's own surface, facing the camera) / in the frame but hidden by geometry or facing
+    away."""
+    R, t = np.array(camera["rotation"]), np.array(camera["translation"])
+    K = camera["intrinsics"]
+    C = np.array(camera["camera_center"])
+    idx = np.argwhere(islands)
+    X = P[idx[:, 0], idx[:, 1]]
+    uv, z = project(R, t, K, X)
+    inframe = (z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < K["width"]) & (uv[:, 1] >= 0) & (uv[:, 1] < K["height"])
+    vis = np.zeros(len(X), bool)
+    hid = np.zeros(len(X), bool)
+    Cv = Vector(C)
+    for k in np.nonzero(inframe)[0]:
+        d = X[k] - C
+        dist = float(np.linalg.norm(d))
+        dv = Vector(d / dist)
+        loc, nrm, _i, hd = bvh.ray_cast(Cv, dv, dist + 0.05)
+        if loc is None:
+            continue
+        if hd >= dist - (0.01 + 0.002 * dist) and nrm.dot(dv) < 0:
+            vis[k] = True
+        else:
+            hid[k] = True
+    visible = np.zeros(islands.shape, bool)
+    hidden = np.zeros(islands.shape, bool)
+    visible[idx[:, 0], idx[:, 1]] = vis
+    hidden[idx[:, 0], idx[:, 1]] = hid
+    return visible, hidden
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -10,13 +10,16 @@
 """
 
 import os
+import sys
 
 import bpy
 import numpy as np
 import pytest
-from lp_helpers import copy_sample, load_json
+from lp_helpers import ROOT, copy_sample, load_json
 from mathutils import Matrix, Vector
-from mathutils.bvhtree import BVHTree
+
+sys.path.insert(0, os.path.join(ROOT, "examples"))
+import make_sample  # noqa: E402  (the sample's truth helpers: texel positions, ray-cast visibility)
 
 PKG = "bl_ext.user_default.linepose"
 
@@ -136,65 +139,9 @@ def _texture(path, size):
     return px.reshape(size, size, 4)[..., :3]
 
 
-def _positions(scene, obj, size):
-    """(size, size, 3) world position of every texel, from a Cycles POSITION bake."""
-    img = bpy.data.images.new("pos", size, size, alpha=True, float_buffer=True)
-    img.colorspace_settings.is_data = True
-    mat = bpy.data.materials.new("pos")
-    mat.use_nodes = True
-    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
-    tex.image = img
-    mat.node_tree.nodes.active = tex
-    saved = [s.material for s in obj.material_slots]
-    for s in obj.material_slots:
-        s.material = mat
-    scene.render.engine = 'CYCLES'
-    scene.cycles.samples = 1
-    for o in bpy.context.view_layer.objects:
-        o.select_set(o == obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.bake(type='POSITION', margin=0, use_clear=True, target='IMAGE_TEXTURES', uv_layer="UVMap")
-    px = np.empty(size * size * 4, np.float32)
-    img.pixels.foreach_get(px)
-    for s, m in zip(obj.material_slots, saved):
-        s.material = m
-    return px.reshape(size, size, 4)[..., :3].astype(float)
-
-
-def _hidden_and_visible(scene, obj, view, P, islands, proj):
-    """Ray casting from the camera centre: texels in frame that are hidden (by geometry or facing away) and
-    texels that are visible."""
-    verts, polys = [], []
-    for o in scene.objects:
-        if o.type == 'MESH':
-            base = len(verts)
-            verts.extend(o.matrix_world @ v.co for v in o.data.vertices)
-            polys.extend([base + i for i in p.vertices] for p in o.data.polygons)
-    bvh = BVHTree.FromPolygons(verts, polys, epsilon=0.0)
-    A = proj.camera_matrix(view)
-    w, h = view.size
-    C = np.array(view.camera.matrix_world.translation)
-    hidden = np.zeros(islands.shape, bool)
-    visible = np.zeros(islands.shape, bool)
-    for j, i in np.argwhere(islands):
-        X = P[j, i]
-        uv, depth = proj.project_points(A, w, h, X[None])
-        if not (depth[0] > 0 and 0 <= uv[0, 0] < w and 0 <= uv[0, 1] < h):
-            continue
-        d = X - C
-        dist = float(np.linalg.norm(d))
-        dv = Vector(d / dist)
-        loc, nrm, _i, hd = bvh.ray_cast(Vector(C), dv, dist + 0.05)
-        if loc is not None and hd >= dist - (0.01 + 0.002 * dist) and nrm.dot(dv) < 0:
-            visible[j, i] = True
-        else:
-            hidden[j, i] = True
-    return hidden, visible
-
-
 def test_sample_bake_matches_true_texture_and_respects_occlusion(mods, sample_scene, tmp_path):
     d, scene, obj, views, truth = sample_scene
-    bake, proj = mods["bake"], mods["projection"]
+    bake = mods["bake"]
     N = 256
     mats_before = [s.material.name for s in obj.material_slots]
     engine_before = scene.render.engine
@@ -221,8 +168,9 @@ def test_sample_bake_matches_true_texture_and_respects_occlusion(mods, sample_sc
     B = np.round(bake.srgb_encode(res.linear) * 255) / 255
     psnr = 10 * np.log10(1 / np.mean((B[res.covered] - T[res.covered]) ** 2))
     # occlusion: ray-cast truth
-    P = _positions(scene, obj, N)
-    hidden, visible = _hidden_and_visible(scene, obj, views["photo"], P, res.islands, proj)
+    P = make_sample.texel_positions(scene, obj, N)
+    bvh = make_sample.scene_bvh([o for o in scene.objects if o.type == 'MESH'])
+    visible, hidden = make_sample.texel_visibility(bvh, truth["cameras"]["photo"], P, res.islands)
     painted_hidden = (res.covered & hidden).sum() / hidden.sum()
     painted_visible = (res.covered & visible).sum() / visible.sum()
     print(f"\n[sample {N}] PSNR {psnr:.2f} dB, coverage {100 * res.coverage:.1f} %, hidden texels painted "
