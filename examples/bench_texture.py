@@ -293,21 +293,9 @@ def _emit_material(bpy, name, color_from):
 
 
 def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):
-    tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
-    tex.image = img
-    mat.node_tree.nodes.active = tex
-    saved = [s.material for s in obj.material_slots]
-    for s in obj.material_slots:
-        s.material = mat
-    scene.render.engine = 'CYCLES'
-    scene.cycles.device = 'CPU'
-    scene.cycles.samples = 1
-    for o in bpy.context.view_layer.objects:
-        o.select_set(o == obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.bake(type='EMIT', margin=margin, use_clear=True, target='IMAGE_TEXTURES', uv_layer=uv)
-    for s, m in zip(obj.material_slots, saved):
-        s.material = m
+    import make_sample
+
+    make_sample.bake_into(scene, obj, mat, img, "EMIT", margin, uv)
 
 
 def plain_emit_bake(bpy, scene, obj, size, path):

@@ -361,13 +361,8 @@ def make_pairs(obj, occluders, M_cam, K, width, height, rng, noise_px, n_samples
     return pairs
 
 
-def texel_positions(scene, obj, size, uv_map="UVMap"):
-    """(size, size, 3) world position of every texel of ``obj``'s UV layout (Cycles POSITION bake, row 0 =
-    bottom); the object's materials are put back."""
-    img = bpy.data.images.new("truth positions", size, size, alpha=True, float_buffer=True)
-    img.colorspace_settings.is_data = True
-    mat = bpy.data.materials.new("truth positions")
-    mat.use_nodes = True
+def bake_into(scene, obj, mat, img, bake_type="EMIT", margin=0, uv_map="UVMap"):
+    """Cycles-bake ``obj`` (every slot showing ``mat``) into ``img``; the object's materials are put back."""
     tex = mat.node_tree.nodes.new("ShaderNodeTexImage")
     tex.image = img
     mat.node_tree.nodes.active = tex
@@ -375,15 +370,28 @@ def texel_positions(scene, obj, size, uv_map="UVMap"):
     for s in obj.material_slots:
         s.material = mat
     scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
     scene.cycles.samples = 1
     for o in bpy.context.view_layer.objects:
         o.select_set(o == obj)
     bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.bake(type="POSITION", margin=0, use_clear=True, target="IMAGE_TEXTURES", uv_layer=uv_map)
+    try:
+        bpy.ops.object.bake(type=bake_type, margin=margin, use_clear=True, target="IMAGE_TEXTURES", uv_layer=uv_map)
+    finally:
+        for s, m in zip(obj.material_slots, saved):
+            s.material = m
+
+
+def texel_positions(scene, obj, size, uv_map="UVMap"):
+    """(size, size, 3) world position of every texel of ``obj``'s UV layout (Cycles POSITION bake, row 0 =
+    bottom)."""
+    img = bpy.data.images.new("truth positions", size, size, alpha=True, float_buffer=True)
+    img.colorspace_settings.is_data = True
+    mat = bpy.data.materials.new("truth positions")
+    mat.use_nodes = True
+    bake_into(scene, obj, mat, img, "POSITION", 0, uv_map)
     px = np.empty(size * size * 4, np.float32)
     img.pixels.foreach_get(px)
-    for s, m in zip(obj.material_slots, saved):
-        s.material = m
     bpy.data.materials.remove(mat)
     bpy.data.images.remove(img)
     return px.reshape(size, size, 4)[..., :3].astype(np.float64)
