@@ -328,7 +328,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             if scene.linepose.live_solve and line_is_paired(photo, line.uid):
                 STATE["last_snap"] = live_solve(scene, photo)
             timing.mark_event(t_event)
-            _redraw(context)
+            _redraw_image_windows(context)
             return {'RUNNING_MODAL'}
 
         if event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
@@ -410,6 +410,16 @@ class LINEPOSE_OT_snap_line_2d(bpy.types.Operator):
         self.report({'INFO'}, f"Snapped: moved {max(res.shift_px):.2f} px ({res.reason})")
         _redraw(context)
         return {'FINISHED'}
+
+
+def _redraw_image_windows(context):
+    """While dragging: only the Image Editors' main regions (the sidebar follows on release)."""
+    for window in context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == 'IMAGE_EDITOR':
+                for region in area.regions:
+                    if region.type == 'WINDOW':
+                        region.tag_redraw()
 
 
 def _redraw(context):

@@ -107,12 +107,15 @@ def reprojections(photo):
 
 
 def draw_image_overlay():
+    import time
+
     import bpy
 
-    context = bpy.context
+    t0 = time.perf_counter()
     try:
-        _draw(context)
+        _draw(bpy.context)
     finally:
+        timing.draw_done(time.perf_counter() - t0)
         timing.frame_drawn()
 
 
@@ -132,14 +135,21 @@ def _draw(context):
     ui = context.preferences.view.ui_scale
     gpu.state.blend_set('ALPHA')
 
+    # segments are batched per style (one draw call per colour / width), texts drawn after the lines
+    layers = {}
+
+    def add(layer, color, width, alpha, seg):
+        layers.setdefault((layer, tuple(color[:3]), width, alpha), []).append(seg)
+
+    texts = []
     # reprojected 3D lines first (under the drawn ones)
     for _i, uv, res, inlier, enabled in reprojections(photo):
         a = to_reg(region, size, *uv[0])
         b = to_reg(region, size, *uv[1])
         col = common.REPROJECTED if inlier else common.OUTLIER
-        draw_segments([(a, b)], col, 1.5 * ui, alpha=0.95 if enabled else 0.4)
+        add(0, col, 1.5 * ui, 0.95 if enabled else 0.4, (a, b))
         mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
-        text(mx + 6 * ui, my - 16 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col, int(11 * ui))
+        texts.append((mx + 6 * ui, my - 16 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col, int(11 * ui)))
 
     active_i = photo.active_line_2d_index
     handles, handles_sel = [], []
@@ -151,18 +161,22 @@ def _draw(context):
         enabled = pi is None or photo.pairs[pi].enabled
         hover = STATE["running"] and STATE["hover_uid"] == line.uid
         if k == active_i:
-            draw_segments([(a, b)], (0, 0, 0), 8.0 * ui, alpha=0.7)
-            draw_segments([(a, b)], common.ACTIVE, 5.5 * ui)
+            add(1, (0, 0, 0), 8.0 * ui, 0.7, (a, b))
+            add(2, common.ACTIVE, 5.5 * ui, 1.0, (a, b))
         else:
-            draw_segments([(a, b)], (0, 0, 0), (6.5 if hover or line.select else 5.0) * ui, alpha=0.7)
-        draw_segments([(a, b)], col, 2.5 * ui, alpha=1.0 if enabled else 0.45)
+            add(1, (0, 0, 0), (6.5 if hover or line.select else 5.0) * ui, 0.7, (a, b))
+        add(3, col, 2.5 * ui, 1.0 if enabled else 0.45, (a, b))
         (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
         if pi is not None:
             mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
             dx, dy = b[0] - a[0], b[1] - a[1]
             ln = max(1e-6, (dx * dx + dy * dy) ** 0.5)
             nx, ny = -dy / ln, dx / ln
-            text(mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui))
+            texts.append((mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui)))
+    for (_layer, color, width, alpha), segs in sorted(layers.items(), key=lambda kv: kv[0][0]):
+        draw_segments(segs, color, width, alpha)
+    for t in texts:
+        text(*t)
     if STATE["running"]:
         draw_segments(squares(handles, 3.5 * ui), (1, 1, 1), 1.5 * ui, alpha=0.8)
         draw_segments(squares(handles_sel, 4.5 * ui), (1, 1, 0.2), 2.0 * ui)

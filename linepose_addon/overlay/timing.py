@@ -8,6 +8,7 @@ the Image Editor overlay calls :func:`frame_drawn` at the end of its draw. ``SAM
 import time
 
 SAMPLES = []
+DRAW_SAMPLES = []      # duration of the overlay draw callback itself
 _pending = [None]
 MAX_SAMPLES = 2000
 
@@ -27,16 +28,26 @@ def frame_drawn():
         del SAMPLES[: len(SAMPLES) - MAX_SAMPLES]
 
 
+def draw_done(seconds):
+    DRAW_SAMPLES.append(seconds)
+    if len(DRAW_SAMPLES) > MAX_SAMPLES:
+        del DRAW_SAMPLES[: len(DRAW_SAMPLES) - MAX_SAMPLES]
+
+
 def reset():
     SAMPLES.clear()
+    DRAW_SAMPLES.clear()
     _pending[0] = None
 
 
 def summary():
-    """{"n", "mean_ms", "p95_ms", "max_ms"} of the samples so far (empty dict if none)."""
+    """{"n", "mean_ms", "p95_ms", "max_ms", "draw_mean_ms"} of the samples so far (empty dict if none)."""
     if not SAMPLES:
         return {}
     s = sorted(SAMPLES)
     n = len(s)
-    return {"n": n, "mean_ms": 1000.0 * sum(s) / n, "p95_ms": 1000.0 * s[min(n - 1, int(0.95 * n))],
-            "max_ms": 1000.0 * s[-1]}
+    out = {"n": n, "mean_ms": 1000.0 * sum(s) / n, "p95_ms": 1000.0 * s[min(n - 1, int(0.95 * n))],
+           "max_ms": 1000.0 * s[-1]}
+    if DRAW_SAMPLES:
+        out["draw_mean_ms"] = 1000.0 * sum(DRAW_SAMPLES) / len(DRAW_SAMPLES)
+    return out

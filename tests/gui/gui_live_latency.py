@@ -8,7 +8,8 @@ projected through the sample's true camera (examples/sample/truth.json — only 
 After a first solve, live mode is switched on, the line tool started, and one endpoint of a paired line is
 dragged with a REAL mouse drag (many small moves). Each mouse move re-solves; the probe in
 linepose_addon/overlay/timing.py measures the time from the handled mouse move to the end of the overlay draw
-that shows the new solve. Writes OUTDIR/latency.json and a screenshot taken during the drag.
+that shows the new solve. Writes OUTDIR/latency.json and a screenshot taken after the drag (not during it:
+taking a screenshot stalls the X server).
 """
 
 import json
@@ -128,10 +129,6 @@ def step_drag():
     gui.drag(int(sx), int(sy), int(sx) + 60, int(sy) + 25, steps=40, seconds=3.0)
 
 
-def step_mid_drag_shot():
-    gui.shot(os.path.join(OUT, "live_drag.png"))
-
-
 def step_report():
     lp = addon()
     timing = lp.linepose_addon.overlay.timing
@@ -153,8 +150,7 @@ def finish():
         gui.quit()
 
 
-STEPS = [(step_setup, 1.5), (step_data, 2.0), (step_drag, 1.8), (step_mid_drag_shot, 2.5), (step_report, 0.5),
-         (finish, 0.1)]
+STEPS = [(step_setup, 1.5), (step_data, 2.0), (step_drag, 4.5), (step_report, 0.5), (finish, 0.1)]
 
 
 def run(i=0):

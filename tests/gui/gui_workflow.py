@@ -261,6 +261,60 @@ def zoom_after():
         bpy.ops.image.view_all(fit_view=True)
 
 
+def _screen_of(px):
+    img_area, _ = areas()
+    reg = region(img_area)
+    w, h = photo().image.size[:]
+    return gui.to_screen(reg, *reg.view2d.view_to_region(px[0] / w, 1.0 - px[1] / h, clip=False))
+
+
+def move_end_drag():
+    """Drag the end of the first line 25 px away (an endpoint move, not a new line)."""
+    ln = photo().lines_2d[0]
+    STATE["end_before"] = list(ln.p2)
+    STATE["n_before_move"] = len(photo().lines_2d)
+    x, y = _screen_of(ln.p2)
+    gui.drag(int(x), int(y), int(x) + 25, int(y) + 10)
+
+
+def move_end_check_and_undo():
+    ln = photo().lines_2d[0]
+    STATE["end_moved"] = list(ln.p2)
+    STATE["n_after_move"] = len(photo().lines_2d)
+    log(f"end moved {STATE['end_before']} -> {STATE['end_moved']}")
+    shot("endpoint_moved")
+    gui.key("ctrl+z")
+
+
+def move_end_redo():
+    STATE["end_after_undo"] = list(photo().lines_2d[0].p2)
+    gui.key("ctrl+shift+z")
+
+
+def move_end_undo_again():
+    STATE["end_after_redo"] = list(photo().lines_2d[0].p2)
+    log(f"undo -> {STATE['end_after_undo']}, redo -> {STATE['end_after_redo']}")
+    gui.key("ctrl+z")
+
+
+def move_end_done():
+    STATE["end_final"] = list(photo().lines_2d[0].p2)
+
+
+def leave_tool():
+    img_area, _ = areas()
+    reg = region(img_area)
+    x, y = gui.to_screen(reg, reg.width * 0.3, reg.height * 0.5)
+    gui.move(int(x), int(y))
+    gui._x("mousemove", int(x), int(y), "sleep", 0.2, "key", "Escape")
+
+
+def after_leave():
+    draw = __import__("bl_ext.user_default.linepose.linepose_addon.operators.draw", fromlist=["STATE"])
+    STATE["tool_running_after_esc"] = draw.STATE["running"]
+    log(f"line tool running after Esc: {draw.STATE['running']}")
+
+
 def enter_edit_mode():
     _, v3d = areas()
     b = bpy.data.objects["Building"]
@@ -475,11 +529,12 @@ def build_steps():
         steps += [(lambda k=k: drag_line(k), 1.6), (lambda k=k: record_line(k), 0.3)]
     steps += [(after_drags, 1.0), (extra_line_draw, 2.0), (extra_line_delete, 1.0), (extra_line_undo, 1.5),
               (extra_line_check_undo, 1.5), (extra_line_delete_again, 1.0), (zoom_check, 1.5), (zoom_after, 1.0),
-              (enter_edit_mode, 1.0)]
+              (move_end_drag, 1.6), (move_end_check_and_undo, 1.0), (move_end_redo, 1.0),
+              (move_end_undo_again, 1.0), (move_end_done, 0.5), (enter_edit_mode, 1.0)]
     for k in range(len(STATE["todo"])):
         steps += [(lambda k=k: pick_edge(k), 1.0), (lambda k=k: click_edge(k), 1.0), (lambda k=k: press_pair(k), 1.2)]
     steps += [(show_3d_sidebar, 1.0), (after_pairs, 1.0), (solve, 1.0), (after_solve, 1.0), (camera, 1.5),
-              (after_camera, 1.0), (finish, 0.5)]
+              (after_camera, 1.0), (leave_tool, 1.0), (after_leave, 0.3), (finish, 0.5)]
     return steps
 
 

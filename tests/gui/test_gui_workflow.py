@@ -81,6 +81,14 @@ def test_workflow_in_real_window(gui_inputs):
     assert st["n_after_undo"] == st["n_with_extra"]
     assert st["n_final_lines"] == st["n_before_extra"] == r["n_lines_2d"]
     assert st["zoomed"], "mouse wheel did not zoom while the line tool was running"
+    # dragging an endpoint moves it (no new line); Ctrl+Z / Ctrl+Shift+Z undo and redo the move
+    assert st["n_after_move"] == st["n_before_move"]
+    assert st["end_moved"] != pytest.approx(st["end_before"], abs=2.0)
+    assert st["end_after_undo"] == pytest.approx(st["end_before"], abs=1e-3)
+    assert st["end_after_redo"] == pytest.approx(st["end_moved"], abs=1e-3)
+    assert st["end_final"] == pytest.approx(st["end_before"], abs=1e-3)
+    # Esc leaves the tool
+    assert st["tool_running_after_esc"] is False
     # lines are stored in photo pixels inside the 1280 x 960 photo
     for _uid, p1, p2 in r["lines_2d"]:
         for x, y in (p1, p2):
@@ -116,7 +124,7 @@ def test_live_latency_30_pairs(gui_inputs):
     lat = r["latency"]
     print(f"\nlive mode, {r['n_pairs']} pairs: mouse move -> updated overlay mean {lat['mean_ms']:.1f} ms, "
           f"p95 {lat['p95_ms']:.1f} ms, max {lat['max_ms']:.1f} ms over {lat['n']} moves; one solve "
-          f"{r['solve_ms']:.2f} ms")
+          f"{r['solve_ms']:.2f} ms; overlay draw callback {lat.get('draw_mean_ms', float('nan')):.2f} ms")
     assert r["n_pairs"] == 30
     assert lat["n"] >= 10                                   # the drag re-solved on many moves
     assert r["rotation_after"] != r["rotation_before"]      # ... and the solution followed the line
