@@ -26,6 +26,7 @@ from .projection import (
     ProjectionOptions,
     blend_nodes,
     build_views,
+    check_view,
     raster_mask,
 )
 
@@ -164,6 +165,8 @@ def _check(obj, views, out_path, opt: BakeOptions):
         raise BakeError("Select a mesh object to bake the photo texture into")
     if not views:
         raise BakeError("No photo to bake: solve a photo and create its camera first")
+    for view in views:
+        check_view(view)
     if not (16 <= int(opt.size) <= 16384):
         raise BakeError(f"Bake size must be between 16 and 16384 texels, got {opt.size}")
     if opt.margin < 0:
@@ -180,6 +183,10 @@ def _check(obj, views, out_path, opt: BakeOptions):
             raise BakeError(f"Folder for the {what} image is not writable: {d}")
     if len(obj.data.polygons) == 0:
         raise BakeError(f"Object '{obj.name}' has no faces to bake")
+    if obj.mode != 'OBJECT':
+        raise BakeError(f"Object '{obj.name}' is in {obj.mode.title()} Mode: switch to Object Mode to bake")
+    if bpy.context.view_layer.objects.get(obj.name) is None:
+        raise BakeError(f"Object '{obj.name}' is not in the active view layer")
 
 
 def _bake_material(groups, target):
@@ -349,8 +356,11 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
             o.select_set(o == obj)
         vl.objects.active = obj
         obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
-        bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
-                            target='IMAGE_TEXTURES', uv_layer=uv_map)
+        try:
+            bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
+                                target='IMAGE_TEXTURES', uv_layer=uv_map)
+        except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
+            raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
         progress(0.85, "writing images")
         px = np.empty(size * size * 4, dtype=np.float32)
         target.pixels.foreach_get(px)

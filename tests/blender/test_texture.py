@@ -316,7 +316,22 @@ def test_bad_input_reports_and_changes_nothing(mods, sample_scene, tmp_path):
     assert _snapshot(obj) == before
     res = bake.bake_photos(scene, obj, [v], str(tmp_path / "t.png"), bake.BakeOptions(size=32, smart_uv=True))
     assert len(obj.data.uv_layers) == 1 and res.coverage > 0.2
-    # the operator: a report and CANCELLED for a bad path
+    # a photo without camera is refused before Smart UV Project would add a UV map
+    obj.data.uv_layers.remove(obj.data.uv_layers[0])
+    with pytest.raises(proj.ProjectionError, match="no camera"):
+        bake.bake_photos(scene, obj, [no_cam], str(tmp_path / "t2.png"), bake.BakeOptions(size=32, smart_uv=True))
+    assert len(obj.data.uv_layers) == 0
+    # Edit Mode
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    with pytest.raises(bake.BakeError, match="Object Mode"):
+        bake.bake_photos(scene, obj, [v], str(tmp_path / "t2.png"), bake.BakeOptions(size=32, smart_uv=True))
+    assert not bpy.ops.linepose.bake_texture.poll()
+    bpy.ops.object.mode_set(mode='OBJECT')
+    assert len(obj.data.uv_layers) == 0 and not os.path.exists(str(tmp_path / "t2.png"))
+    # the operator: disabled without a LinePose photo that has a camera
     for o in bpy.context.view_layer.objects:
         o.select_set(o == obj)
     bpy.context.view_layer.objects.active = obj
