@@ -12,6 +12,13 @@ import numpy as np
 from .types import Intrinsics
 
 
+def det3(M: np.ndarray) -> float:
+    """Determinant of a (3, 3) matrix (without np.linalg's per-call overhead)."""
+    return float(M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+                 - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+                 + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+
+
 def skew(v: np.ndarray) -> np.ndarray:
     """(3,) -> (3, 3) cross-product matrix [v]×."""
     x, y, z = v

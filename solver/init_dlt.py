@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .constraints import normalise_world
+from .geometry import det3
 
 
 def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = False
@@ -39,14 +40,14 @@ def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = Fals
             return None
         M = M * np.array([1.0 / g, 1.0 / g, 1.0])[:, None]
         tau = tau * np.array([1.0 / g, 1.0 / g, 1.0])
-    if np.linalg.det(M) < 0:
+    if det3(M) < 0:
         M, tau = -M, -tau
     U, sing, Vt = np.linalg.svd(M)
     lam = float(sing.sum()) / 3.0
     if lam <= 0:
         return None
     R = U @ Vt
-    if np.linalg.det(R) < 0:  # cannot happen for det(M) > 0 up to rounding; keep R a rotation regardless
+    if det3(R) < 0:  # cannot happen for det(M) > 0 up to rounding; keep R a rotation regardless
         R = U @ np.diag([1.0, 1.0, -1.0]) @ Vt
     t = tau / lam
     return R, t, g

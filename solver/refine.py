@@ -154,7 +154,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         rel = (cost - c2) / max(cost, 1e-300)
         R, t, K, cost = R2, t2, K2, c2
         lam = max(lam * 0.1, 1e-12)
-        if rel < tol * 1e-3 or float(np.max(np.abs(delta))) < 1e-14 or cost < 1e-24:
+        if rel < tol * 1e-3 or float(np.abs(delta).max()) < 1e-14 or cost < 1e-24:
             break
         r, JT = prob.linearize(R, t, K, estimate_focal)
     return RefineResult(R, t, K, it, cost, prob.m, H)
@@ -178,7 +178,7 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
     s2 = ssr / dof
     try:
         cov = s2 * np.linalg.inv(H)
-        if not np.all(np.isfinite(cov)) or np.any(np.diag(cov) < 0):
+        if not np.isfinite(cov).all() or (cov.diagonal() < 0).any():
             raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
@@ -194,7 +194,6 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
     D[3, :3] = (Rc[2, 2] * dR[:, 2, 1] - Rc[2, 1] * dR[:, 2, 2]) / (Rc[2, 1] ** 2 + Rc[2, 2] ** 2 + 1e-300)
     D[4, :3] = -dR[:, 2, 0] / max(np.hypot(Rc[2, 1], Rc[2, 2]), 1e-12)
     D[5, :3] = (Rc[0, 0] * dR[:, 1, 0] - Rc[1, 0] * dR[:, 0, 0]) / (Rc[0, 0] ** 2 + Rc[1, 0] ** 2 + 1e-300)
-    cov6 = D @ cov[:6, :6] @ D.T
-    sd = np.sqrt(np.maximum(np.diag(cov6), 0.0))
+    sd = np.sqrt(np.maximum(((D @ cov[:6, :6]) * D).sum(axis=1), 0.0))  # diag(D Σ Dᵀ)
     return {"position_m": sd[:3], "angles_deg": np.degrees(sd[3:]),
             "focal_px": float(np.sqrt(max(cov[6, 6], 0.0))) if estimate_focal else None}

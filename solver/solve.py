@@ -52,7 +52,8 @@ class _Data:
         Xc = X - X.sum(axis=0) / len(X)
         ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max
         self.planarity = float(np.sqrt(max(ev[0], 0.0) / ev[2])) if ev[2] > 0 else 0.0
-        evd = np.linalg.eigvalsh(self.dirs.T @ self.dirs)
+        self.dir_gram = self.dirs.T @ self.dirs
+        evd = self.dir_eig = np.linalg.eigvalsh(self.dir_gram)
         #: ≈ 0 when every line direction is parallel to one plane (e.g. two families of parallel lines)
         self.dir_spread = float(evd[0] / evd[2]) if evd[2] > 0 else 0.0
         self._all = None
@@ -98,7 +99,7 @@ class _LazyRng:
 
 
 def _in_front(R, t, X) -> bool:
-    return bool(np.all(depths(R, t, X) > 0))
+    return bool((depths(R, t, X) > 0).all())
 
 
 def _linear_starts(D: _Data, K: Intrinsics, estimate_focal: bool, line_mask=None, point_mask=None):
@@ -148,9 +149,9 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
     best = None
     total_it = 0
     for R, t, K, label in starts:
-        if not np.all(np.isfinite(R)) or not np.all(np.isfinite(t)):
+        if not (np.isfinite(R).all() and np.isfinite(t).all()):
             continue
-        if np.mean(depths(R, t, prob.X) > 0) < 0.5:
+        if 2 * int((depths(R, t, prob.X) > 0).sum()) < len(prob.X):
             continue
         res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=max_iterations)
         total_it += res.iterations
@@ -207,7 +208,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         return solve_seed(l2, l3, K, initial, opts)
     check_counts(len(l2), len(p2), estimate_focal)
     D = _Data(l2, l3, p2, p3, K)
-    check_degenerate(l3, p3, D.lines_px, D.dirs)
+    check_degenerate(l3, p3, D.lines_px, D.dirs, D.dir_gram, D.dir_eig)
     rng = _LazyRng(opts.seed)
 
     starts = _linear_starts(D, K, estimate_focal)
@@ -249,17 +250,18 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
 
 def _fits_all(D: _Data, best, thr) -> bool:
     d, pe = D.errors(*best[1:4])
-    return bool(np.all(pair_rms(d) <= thr)) and bool(np.all(pe <= thr))
+    return bool((pair_rms(d) <= thr).all()) and bool((pe <= thr).all())
 
 
 def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
     d, pe = D.errors(R, t, K)
     res = pair_rms(d)
     sq = np.concatenate([(d[line_in] ** 2).ravel(), pe[point_in] ** 2])
-    rms = float(np.sqrt(np.mean(sq))) if len(sq) else 0.0
     m = len(sq)
-    std = pose_std(R, t, H, float(np.sum(sq)), m, estimate_focal)
-    J_ok = np.all(np.isfinite(std["position_m"]))
+    ssr = float(sq.sum())
+    rms = (ssr / m) ** 0.5 if m else 0.0
+    std = pose_std(R, t, H, ssr, m, estimate_focal)
+    J_ok = np.isfinite(std["position_m"]).all()
     if not J_ok and m > (7 if estimate_focal else 6):
         check_degenerate(D.l3, D.p3, D.lines_px)
         raise DegenerateConfigurationError(

@@ -49,10 +49,10 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
     len2 = np.sqrt(np.einsum("ij,ij->i", d2, d2))
     len3 = np.sqrt(np.einsum("ij,ij->i", d3, d3))
     scale = max(1.0, float(np.abs(l3).max())) if len(l3) else 1.0
-    if np.any(len2 < 1e-6):
+    if (len2 < 1e-6).any():
         raise InvalidInputError(f"{int(np.sum(len2 < 1e-6))} image line(s) have zero length "
                                 f"(first: pair {int(np.argmax(len2 < 1e-6))})")
-    if np.any(len3 < 1e-9 * scale):
+    if (len3 < 1e-9 * scale).any():
         raise InvalidInputError(f"{int(np.sum(len3 < 1e-9 * scale))} world line(s) have zero length "
                                 f"(first: pair {int(np.argmax(len3 < 1e-9 * scale))})")
     return l2, l3, p2, p3
@@ -71,7 +71,8 @@ def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
 
 
 def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.ndarray,
-                     dirs: np.ndarray | None = None) -> None:
+                     dirs: np.ndarray | None = None, gram: np.ndarray | None = None,
+                     gram_eig: np.ndarray | None = None) -> None:
     """Reject configurations that cannot fix a pose whatever the camera (DegenerateConfigurationError).
 
     lines_3d (N, 2, 3), points_3d (M, 3), lines_px (N, 3) unit image lines, dirs (N, 3) unit world directions.
@@ -82,8 +83,9 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
         d = lines_3d[:, 1] - lines_3d[:, 0]
         dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
     n = len(dirs)
-    S = dirs.T @ dirs
-    if np.linalg.eigvalsh(S)[1] < 1e-12 * n:
+    S = dirs.T @ dirs if gram is None else gram
+    ev = np.linalg.eigvalsh(S) if gram_eig is None else gram_eig
+    if ev[1] < 1e-12 * n:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines are parallel")
     # all lines through one point: the least-squares point closest to every line
     p0 = lines_3d[:, 0]
