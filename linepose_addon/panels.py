@@ -57,10 +57,12 @@ class LINEPOSE_UL_lines_3d(bpy.types.UIList):
 
 
 class LINEPOSE_UL_pairs(bpy.types.UIList):
+    """Pair number. 2D line uid ↔ 3D line uid, enabled, residual after the last solve (✓ inlier, ⚠ outlier)."""
+
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
-        row.label(text=f"{index + 1}:  2D {item.line_2d_uid} ↔ 3D {item.line_3d_uid}")
+        row.label(text=f"{index + 1}.  {item.line_2d_uid} ↔ {item.line_3d_uid}")
         if data.solved and item.enabled:
             mark = 'CHECKMARK' if item.inlier else 'ERROR'
             row.label(text=f"{item.residual_px:.2f} px", icon=mark)
@@ -134,7 +136,7 @@ def draw_lines(self, context):
     row = layout.row(align=True)
     if context.area.type == 'IMAGE_EDITOR':
         row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=STATE["running"],
-                     text="Line Tool Running (Esc)" if STATE["running"] else "Draw Lines")
+                     text="Drawing (Esc)" if STATE["running"] else "Draw Lines")
     else:
         row.label(text="Draw 2D lines in the Image Editor", icon='INFO')
     row.prop(settings, "snap_edges", text="Snap", toggle=True, icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
