@@ -36,24 +36,25 @@ class LINEPOSE_UL_photos(bpy.types.UIList):
             row.label(text=f"{item.rms_px:.2f} px", icon='CHECKMARK')
 
 
+def _draw_line_row(layout, data, item, dim):
+    """A 2D (dim 2, length in px) or 3D (dim 3, in m) line row: uid, length, pair number."""
+    by2, by3 = pair_maps(data)
+    pi = (by2 if dim == 2 else by3).get(item.uid)
+    row = layout.row(align=True)
+    row.label(text=f"{dim}D {item.uid}", icon='IPO_LINEAR' if dim == 2 else 'MESH_DATA')
+    length = _length(item.p1, item.p2)
+    row.label(text=f"{length:.0f} px" if dim == 2 else f"{length:.2f} m")
+    row.label(text=f"pair {pi + 1}" if pi is not None else "unpaired")
+
+
 class LINEPOSE_UL_lines_2d(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
-        by2, _ = pair_maps(data)
-        row = layout.row(align=True)
-        pi = by2.get(item.uid)
-        row.label(text=f"2D {item.uid}", icon='IPO_LINEAR')
-        row.label(text=f"{_length(item.p1, item.p2):.0f} px")
-        row.label(text=f"pair {pi + 1}" if pi is not None else "unpaired")
+        _draw_line_row(layout, data, item, 2)
 
 
 class LINEPOSE_UL_lines_3d(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
-        _, by3 = pair_maps(data)
-        row = layout.row(align=True)
-        pi = by3.get(item.uid)
-        row.label(text=f"3D {item.uid}", icon='MESH_DATA')
-        row.label(text=f"{_length(item.p1, item.p2):.2f} m")
-        row.label(text=f"pair {pi + 1}" if pi is not None else "unpaired")
+        _draw_line_row(layout, data, item, 3)
 
 
 class LINEPOSE_UL_pairs(bpy.types.UIList):

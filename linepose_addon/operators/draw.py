@@ -24,6 +24,7 @@ from .. import snapping
 from ..overlay import timing
 from ..overlay.common import image_to_region, region_to_image
 from ..properties import active_photo, new_uid
+from . import poll_photo
 
 ENDPOINT_HIT_PX = 10.0   # grab radius of an endpoint, region pixels
 LINE_HIT_PX = 6.0        # click distance selecting a line, region pixels
@@ -170,12 +171,11 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         if context.area is None or context.area.type != 'IMAGE_EDITOR':
             cls.poll_message_set("Use it in an Image Editor")
             return False
-        photo = active_photo(context)
+        photo = poll_photo(cls, context)
         if photo is None:
-            cls.poll_message_set("Add a photo first")
             return False
-        if photo.image is None or photo.image.size[0] <= 0:
-            cls.poll_message_set("The active photo has no readable image")
+        if photo.image.size[0] <= 0:
+            cls.poll_message_set("The active photo's image cannot be read (missing on disk?)")
             return False
         if STATE["running"]:
             cls.poll_message_set("The line tool is already running")

@@ -16,11 +16,13 @@ import json
 import os
 import sys
 import time
-import traceback
 
 import bpy
 import gui
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]
@@ -37,16 +39,11 @@ def addon():
 
 
 def img_area():
-    return next(a for a in bpy.context.window_manager.windows[0].screen.areas if a.type == 'IMAGE_EDITOR')
+    return guilib.area('IMAGE_EDITOR')
 
 
-def region(area, kind='WINDOW'):
-    return next(r for r in area.regions if r.type == kind)
-
-
-def override(area, kind='WINDOW'):
-    win = bpy.context.window_manager.windows[0]
-    return bpy.context.temp_override(window=win, screen=win.screen, area=area, region=region(area, kind))
+region = guilib.region
+override = guilib.override
 
 
 def step_setup():
@@ -153,17 +150,4 @@ def finish():
 STEPS = [(step_setup, 1.5), (step_data, 2.0), (step_drag, 4.5), (step_report, 0.5), (finish, 0.1)]
 
 
-def run(i=0):
-    fn, delay = STEPS[i]
-    try:
-        fn()
-    except Exception:
-        RESULT["errors"].append(traceback.format_exc())
-        traceback.print_exc()
-        finish()
-        return
-    if i + 1 < len(STEPS):
-        gui.later(lambda: run(i + 1), delay)
-
-
-gui.later(run, 3.0)
+gui.later(lambda: guilib.run_steps(STEPS, RESULT["errors"], finish), 3.0)

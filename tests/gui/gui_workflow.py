@@ -16,12 +16,14 @@ mesh edge on that pair's world line.
 import json
 import os
 import sys
-import traceback
 
 import bpy
 import gui
 import numpy as np
 from bpy_extras.view3d_utils import location_3d_to_region_2d
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP = argv[0]
@@ -40,19 +42,11 @@ def log(msg):
 
 
 def areas():
-    scr = bpy.context.window_manager.windows[0].screen
-    img = [a for a in scr.areas if a.type == 'IMAGE_EDITOR']
-    v3d = [a for a in scr.areas if a.type == 'VIEW_3D']
-    return (img[0] if img else None), (v3d[0] if v3d else None)
+    return guilib.area('IMAGE_EDITOR'), guilib.area('VIEW_3D')
 
 
-def region(area, kind='WINDOW'):
-    return next(r for r in area.regions if r.type == kind)
-
-
-def override(area, kind='WINDOW'):
-    win = bpy.context.window_manager.windows[0]
-    return bpy.context.temp_override(window=win, screen=win.screen, area=area, region=region(area, kind))
+region = guilib.region
+override = guilib.override
 
 
 def shot(name):
@@ -538,17 +532,4 @@ def build_steps():
     return steps
 
 
-def run(steps, i=0):
-    fn, delay = steps[i]
-    try:
-        fn()
-    except Exception:
-        RESULT["errors"].append(traceback.format_exc())
-        traceback.print_exc()
-        finish()
-        return
-    if i + 1 < len(steps):
-        gui.later(lambda: run(steps, i + 1), delay)
-
-
-gui.later(lambda: run(build_steps()), 3.0)
+gui.later(lambda: guilib.run_steps(build_steps(), RESULT["errors"], finish), 3.0)
