@@ -48,12 +48,15 @@ def _args(argv):
     p.add_argument("--ml-reference", action="store_true",
                    help="also bake from the pose refined on the ML line cost (needs SciPy; reference only)")
     p.add_argument("--sections", default="1234", help="which figures to measure, e.g. 14")
+    p.add_argument("--sample", default=SAMPLE, help="sample folder (made by make_sample.py)")
     p.add_argument("--out", default=None, help="folder for the baked PNGs (default: a temporary folder)")
     return p.parse_args(argv[1:])
 
 
 def main(argv):
+    global SAMPLE
     a = _args(argv)
+    SAMPLE = os.path.abspath(a.sample)
     tfp.isolated_user_dirs()
     import tempfile
 

@@ -46,8 +46,8 @@ OBJ_ROTATION_Z_DEG = 25.0
 
 # The two photo cameras, in the building's local frame: (position, look-at target, roll in degrees).
 CAMERAS = {
-    "photo": ((-7.5, -17.0, 4.2), (0.3, -1.5, 3.0), 2.0),
-    "photo2": ((12.5, -13.0, 6.5), (0.5, -1.0, 3.2), -3.0),
+    "photo": ((-5.0, -12.0, 3.8), (0.3, -1.5, 3.0), 2.0),
+    "photo2": ((9.5, -9.5, 6.0), (0.5, -1.0, 3.2), -3.0),
 }
 
 
@@ -65,6 +65,8 @@ def _args(argv):
     p.add_argument("--width", type=int, default=WIDTH)
     p.add_argument("--height", type=int, default=HEIGHT)
     p.add_argument("--tex-size", type=int, default=TEX_SIZE)
+    p.add_argument("--camera", action="append", default=[], metavar="NAME=X,Y,Z",
+                   help="move a photo camera (building frame), e.g. photo=-6,-14,4")
     return p.parse_args(argv)
 
 
@@ -554,7 +556,11 @@ def main(argv):
         obj.data.materials.clear()
         obj.data.materials.append(mat)
 
-    for name, (pos, target, roll) in CAMERAS.items():
+    cameras = dict(CAMERAS)
+    for spec in args.camera:
+        name, xyz = spec.split("=")
+        cameras[name] = (tuple(float(v) for v in xyz.split(",")),) + cameras[name][1:]
+    for name, (pos, target, roll) in cameras.items():
         cam_data = bpy.data.cameras.new(name + "_camera")
         cam_data.lens = LENS_MM
         cam_data.sensor_width = SENSOR_MM
@@ -605,7 +611,7 @@ def main(argv):
     blend = os.path.join(out, "building.blend")
     bpy.ops.wm.save_as_mainfile(filepath=blend, compress=True)
     print(f"wrote {out}: building.blend texture.png truth.json "
-          + " ".join(f"{n}.jpg {n}_pairs.json" for n in CAMERAS), flush=True)
+          + " ".join(f"{n}.jpg {n}_pairs.json" for n in cameras), flush=True)
     return 0
 
 
