@@ -38,10 +38,10 @@ def _args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--size", type=int, default=1024, help="bake size for the accuracy figures")
     p.add_argument("--speed-size", type=int, default=2048)
-    p.add_argument("--trials", type=int, default=10)
+    p.add_argument("--trials", type=int, default=20)
     p.add_argument("--noise", type=float, default=1.0)
     p.add_argument("--seam-px", type=int, default=6)
-    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--seed", type=int, default=11)
     p.add_argument("--world", default="edge", choices=("edge", "visible"),
                    help="world line of a pair: the whole mesh edge or only its visible piece")
@@ -240,7 +240,9 @@ def main(argv):
     print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
           f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
           f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
-    print(f"   ratio {m_lp / m_base:.2f}x (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
+    best = min(t_lp) / min(t_base) if t_lp else float("nan")
+    print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: the "
+          f"fastest run is the least disturbed) (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
     print(f"\noutputs in {out}", flush=True)
     return 0
 

@@ -385,9 +385,7 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     islands = uv_island_mask(obj, uv_map, size)
     covered = islands & ~uncovered
     fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
-    np.maximum(rgb, np.float32(0.0), out=rgb)
-    rgb[uncovered] = fill_lin
-    px[..., 3] = 1.0
+    px[uncovered, :3] = fill_lin  # (emitted colours are >= 0 and the bake writes alpha = 1)
     try:
         target.colorspace_settings.name = 'Linear Rec.709'
         target.pixels.foreach_set(px.ravel())

@@ -244,15 +244,19 @@ def _raster(buf: np.ndarray, sx: np.ndarray, sy: np.ndarray, iw: np.ndarray, sma
         inside &= iwp > 0
         d = 1.0 / np.where(inside, iwp, 1.0)
         np.minimum.at(buf, (py[inside], px[inside]), d[inside])
-    # large triangles: one at a time over their bounding box
+    # large triangles: one at a time over their bounding box; barycentrics and 1/depth are affine in (x, y)
     for t in idx[~is_small[idx]]:
-        py, px = np.mgrid[y0[t]:y1[t] + 1, x0[t]:x1[t] + 1]
-        l1, l2, l3 = weights(px + 0.5, py + 0.5, t)
-        iwp = l1 * iw[t, 0] + l2 * iw[t, 1] + l3 * iw[t, 2]
-        inside = (l1 >= eps) & (l2 >= eps) & (l3 >= eps) & (iwp > 0)
+        ax, ay, bx, by, cx, cy = sx[t, 0], sy[t, 0], sx[t, 1], sy[t, 1], sx[t, 2], sy[t, 2]
+        a = area[t]
+        xs = (np.arange(x0[t], x1[t] + 1, dtype=np.float64) + 0.5)[None, :]
+        ys = (np.arange(y0[t], y1[t] + 1, dtype=np.float64) + 0.5)[:, None]
+        l1 = (-(cy - by) / a) * xs + ((cx - bx) / a * ys + ((cy - by) * bx - (cx - bx) * by) / a)
+        l2 = (-(ay - cy) / a) * xs + ((ax - cx) / a * ys + ((ay - cy) * cx - (ax - cx) * cy) / a)
+        w0, w1, w2 = iw[t]
+        iwp = w2 + l1 * (w0 - w2) + l2 * (w1 - w2)
+        inside = (l1 >= eps) & (l2 >= eps) & (l1 + l2 <= 1.0 - eps) & (iwp > 0)
         sub = buf[y0[t]:y1[t] + 1, x0[t]:x1[t] + 1]
-        d = 1.0 / np.where(inside, iwp, 1.0)
-        np.copyto(sub, np.minimum(sub, d), where=inside)
+        np.copyto(sub, np.minimum(sub, 1.0 / np.where(inside, iwp, 1.0)), where=inside)
 
 
 def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
