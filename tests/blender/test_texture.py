@@ -184,6 +184,35 @@ def test_sample_bake_matches_true_texture_and_respects_occlusion(mods, sample_sc
     assert np.allclose(B[res.islands & ~res.covered], fill, atol=1 / 255)
 
 
+def test_bake_from_the_solved_camera_is_as_good_as_from_the_true_one(mods, sample_scene, tmp_path):
+    """The shipped pairs (0.7 px noise) -> solve -> camera -> bake, against the bake from the true camera."""
+    import importlib
+
+    d, scene, obj, views, truth = sample_scene
+    bake = mods["bake"]
+    headless = importlib.import_module(f"{PKG}.linepose_addon.headless")
+    photo = headless.add_photo(scene, os.path.join(d, "photo.jpg"))
+    headless.import_pairs(scene, photo, os.path.join(d, "photo_pairs.json"))
+    headless.solve_photo(scene, photo)
+    headless.create_or_update_camera(scene, photo)
+    bpy.context.view_layer.update()
+    N = 256
+    r_true = bake.bake_photos(scene, obj, [views["photo"]], str(tmp_path / "t.png"), bake.BakeOptions(size=N))
+    r_solved = bake.bake_photos(scene, obj, [mods["projection"].view_from_photo(photo)], str(tmp_path / "s.png"),
+                                bake.BakeOptions(size=N))
+    T = _texture(os.path.join(d, truth["texture"]), N)
+    both = r_true.covered & r_solved.covered
+    assert both.sum() > 0.95 * r_true.covered.sum()
+
+    def psnr(res):
+        B = np.round(bake.srgb_encode(res.linear) * 255) / 255
+        return 10 * np.log10(1 / np.mean((B[both] - T[both]) ** 2))
+
+    p_true, p_solved = psnr(r_true), psnr(r_solved)
+    print(f"\n[solved vs true {N}] PSNR true camera {p_true:.2f} dB, solved camera {p_solved:.2f} dB")
+    assert p_solved >= p_true - 1.0
+
+
 def test_two_photos_cover_the_union_without_a_seam(mods, sample_scene, tmp_path):
     d, scene, obj, views, truth = sample_scene
     bake = mods["bake"]
