@@ -69,14 +69,24 @@ def step_dismiss_splash():
 def step_install():
     res = bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
     log(f"install {res}")
-    # the model: the sample's objects, exported to OBJ with world transforms applied (the sample .blend is
-    # written by Blender 5.x, which this 4.3 cannot read)
+    # the model: the sample's objects appended from examples/sample/building.blend (keeps this window's
+    # layout); if this Blender cannot read that file (written by a newer Blender), the same objects exported
+    # to OBJ with world transforms applied (tests/gui/export_sample_model.py)
     for ob in list(bpy.context.scene.objects):
         if ob.type == 'MESH':
             bpy.data.objects.remove(ob)          # the default cube
-    _img, v3d = areas()
-    with override(v3d):
-        bpy.ops.wm.obj_import(filepath=MODEL, forward_axis='Y', up_axis='Z')
+    try:
+        with bpy.data.libraries.load(os.path.join(SAMPLE, "building.blend")) as (src, dst):
+            dst.objects = [n for n in src.objects if n in ("Building", "GardenWall", "Ground")]
+        for ob in dst.objects:
+            bpy.context.scene.collection.objects.link(ob)
+        RESULT["model_from"] = "building.blend"
+    except OSError as exc:
+        log(f"building.blend not readable here ({exc}); using the OBJ export")
+        _img, v3d = areas()
+        with override(v3d):
+            bpy.ops.wm.obj_import(filepath=MODEL, forward_axis='Y', up_axis='Z')
+        RESULT["model_from"] = "obj"
     log(f"model: {sorted(o.name for o in bpy.context.scene.objects if o.type == 'MESH')}")
 
 
@@ -149,12 +159,39 @@ def step_add_photo():
     log(f"draw_lines {res}")
 
 
-def _pairs_file():
+def choose_lines():
+    STATE["todo"] = _pairs_to_draw()
+    log(f"{len(STATE['todo'])} edges to draw")
+
+
+def _pairs_to_draw():
+    """The longest visible pieces of the sample's pairs (distinct world lines) whose drawn ends lie in the
+    visible part of the Image Editor (not under its sidebar)."""
     with open(os.path.join(SAMPLE, "photo_pairs.json")) as fh:
         pairs = json.load(fh)["pairs"]
-    # the longest visible pieces, each on a distinct world line
+    img_area, _ = areas()
+    reg, ui = region(img_area), region(img_area, 'UI')
+    x_max = (ui.x - reg.x - 25) if ui.width > 1 else reg.width - 25
+    w, h = photo().image.size[:]
+
+    def visible(q):
+        x, y = reg.view2d.view_to_region(q[0] / w, 1.0 - q[1] / h, clip=False)
+        return 25 <= x <= x_max and 25 <= y <= reg.height - 25
+
     order = sorted(range(len(pairs)), key=lambda i: -np.linalg.norm(np.subtract(*pairs[i]["image"])))
-    return [pairs[i] for i in order[:N_LINES]]
+    chosen, worlds = [], []
+    for i in order:
+        a, b = np.array(pairs[i]["image"], dtype=float)
+        if not (visible(a + 0.12 * (b - a)) and visible(b - 0.12 * (b - a))):
+            continue
+        wl = np.array(pairs[i]["world"], dtype=float)
+        if any(np.allclose(wl, o) or np.allclose(wl[::-1], o) for o in worlds):
+            continue
+        chosen.append(pairs[i])
+        worlds.append(wl)
+        if len(chosen) == N_LINES:
+            break
+    return chosen
 
 
 def drag_line(k):
@@ -162,6 +199,9 @@ def drag_line(k):
     reg = region(img_area)
     p = photo()
     w, h = p.image.size[:]
+    if k >= len(STATE["todo"]):
+        STATE["n_before_drag"] = len(p.lines_2d)
+        return
     a, b = np.array(STATE["todo"][k]["image"], dtype=float)
     # a person draws a bit inside the visible piece, ~1-2 px off the edge
     rng = np.random.default_rng(k)
@@ -517,15 +557,14 @@ def build_steps():
     steps += [(lambda kind=kind: step_layout_close(kind), 0.7) for kind in ('PROPERTIES', 'OUTLINER',
                                                                            'DOPESHEET_EDITOR', 'PROPERTIES')]
     steps += [(step_layout_split, 0.7), (step_layout_types, 0.7), (step_layout_sidebars, 1.0),
-              (step_dismiss_splash, 0.7), (step_add_photo, 1.5)]
-    STATE["todo"] = _pairs_file()
-    for k in range(len(STATE["todo"])):
+              (step_dismiss_splash, 0.7), (step_add_photo, 1.5), (choose_lines, 0.5)]
+    for k in range(N_LINES):
         steps += [(lambda k=k: drag_line(k), 1.6), (lambda k=k: record_line(k), 0.3)]
     steps += [(after_drags, 1.0), (extra_line_draw, 2.0), (extra_line_delete, 1.0), (extra_line_undo, 1.5),
               (extra_line_check_undo, 1.5), (extra_line_delete_again, 1.0), (zoom_check, 1.5), (zoom_after, 1.0),
               (move_end_drag, 1.6), (move_end_check_and_undo, 1.0), (move_end_redo, 1.0),
               (move_end_undo_again, 1.0), (move_end_done, 0.5), (enter_edit_mode, 1.0)]
-    for k in range(len(STATE["todo"])):
+    for k in range(N_LINES):
         steps += [(lambda k=k: pick_edge(k), 1.0), (lambda k=k: click_edge(k), 1.0), (lambda k=k: press_pair(k), 1.2)]
     steps += [(show_3d_sidebar, 1.0), (after_pairs, 1.0), (solve, 1.0), (after_solve, 1.0), (camera, 1.5),
               (after_camera, 1.0), (leave_tool, 1.0), (after_leave, 0.3), (finish, 0.5)]
