@@ -286,15 +286,9 @@ def seam_band(np, a, b, px):
 
 
 def _emit_material(bpy, name, color_from):
-    mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    em = nt.nodes.new("ShaderNodeEmission")
-    nt.links.new(em.outputs[0], out.inputs["Surface"])
-    color_from(nt, em.inputs["Color"])
-    return mat
+    import make_sample
+
+    return make_sample.emission_material(name, color_from)
 
 
 def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):

@@ -240,7 +240,8 @@ def _image_from_array(name, rgb, colorspace="sRGB"):
 # materials
 
 
-def _emission_material(name, build):
+def emission_material(name, build):
+    """A material emitting (strength 1) the colour that ``build(node_tree, color_socket)`` wires in."""
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nt = mat.node_tree
@@ -538,9 +539,9 @@ def main(argv):
         nt.links.new(n.outputs["Color"], sock)
 
     photo_mats = {
-        building: _emission_material("TrueTexture", textured),
-        wall: _emission_material("WallPhoto", stone),
-        ground: _emission_material("GroundPhoto", grass),
+        building: emission_material("TrueTexture", textured),
+        wall: emission_material("WallPhoto", stone),
+        ground: emission_material("GroundPhoto", grass),
     }
     plain_mats = {
         building: _plain_material("Plaster", (0.8, 0.8, 0.78)),
