@@ -56,7 +56,9 @@ def _look_at(C, target):
 
 # --- perspective correctness ---------------------------------------------------------------------------------
 
-def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path):
+@pytest.mark.parametrize("W, H, cx, cy", [(320, 240, 150.0, 131.0), (240, 320, 127.0, 150.0)],
+                         ids=["landscape", "portrait"])
+def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H, cx, cy):
     proj, bake, solver = mods["projection"], mods["bake"], mods["solver"]
     # a 6 m quad (two triangles), rotated and moved, seen at a steep angle
     me = bpy.data.meshes.new("quad")
@@ -68,8 +70,7 @@ def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path):
     scene.collection.objects.link(obj)
     obj.matrix_world = Matrix.Translation((1.0, -2.0, 0.5)) @ Matrix.Rotation(0.3, 4, "Z")
     bpy.context.view_layer.update()
-    W, H = 320, 240
-    K = solver.Intrinsics(width=W, height=H, fx=260.0, cx=150.0, cy=131.0)  # off-centre principal point
+    K = solver.Intrinsics(width=W, height=H, fx=260.0, cx=cx, cy=cy)  # off-centre principal point
     C = np.array([0.5, -5.0, 2.0])
     R, t = _look_at(C, np.array(obj.matrix_world @ Vector((3, 3, 0))))
     cam = _camera_from_pose(mods, scene, "cam", R, t, K)
