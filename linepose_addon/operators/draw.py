@@ -243,8 +243,8 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             return {'PASS_THROUGH'}
 
         area, region = _area_region_under_mouse(context, event)
-        if region is None:
-            return {'PASS_THROUGH'}
+        if region is None or area.spaces.active.image != photo.image:
+            return {'PASS_THROUGH'}          # not over an Image Editor showing the active photo
         mx, my = event.mouse_x - region.x, event.mouse_y - region.y
 
         if event.type == 'MOUSEMOVE':

@@ -523,9 +523,40 @@ def after_camera():
 def finish():
     try:
         _finish()
-    finally:
+    except Exception:
         print("GUI-WORKFLOW-DONE", flush=True)
         gui.quit()
+        raise
+    print("GUI-WORKFLOW-DONE", flush=True)
+    if RESULT["errors"]:
+        gui.quit()
+        return
+    reload_file()
+
+
+def reload_file():
+    """Save the file and open it again (load_ui): the overlays must keep drawing the reloaded data, no error.
+    Timers are dropped on file load unless persistent, so the check after loading is a persistent timer."""
+    path = os.path.join(OUT, "reload_test.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+
+    def after_load():
+        try:
+            sc = bpy.context.scene
+            p = sc.linepose.photos[sc.linepose.active_photo_index]
+            img = next((a for a in bpy.context.window_manager.windows[0].screen.areas
+                        if a.type == 'IMAGE_EDITOR'), None)
+            info = {"n_lines_2d": len(p.lines_2d), "n_pairs": len(p.pairs), "solved": p.solved,
+                    "image_editor_shows_photo": bool(img and img.spaces.active.image == p.image)}
+            with open(os.path.join(OUT, "reload.json"), "w") as fh:
+                json.dump(info, fh)
+            gui.shot(os.path.join(OUT, "99_after_reload.png"))
+            print("GUI-RELOAD-DONE", flush=True)
+        finally:
+            gui.quit()
+
+    bpy.app.timers.register(after_load, first_interval=3.0, persistent=True)
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
 
 
 def _finish():

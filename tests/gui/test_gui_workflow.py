@@ -52,7 +52,21 @@ def gui_inputs():
     return zip_path, obj
 
 
+def _wait_for_free_screen(limit=600):
+    """blender-gui has one virtual screen and one /project mount: wait while another run is using it."""
+    import time
+
+    t0 = time.time()
+    while time.time() - t0 < limit:
+        ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+        if not any("blender-gui run" in line for line in ps.splitlines()):
+            return
+        time.sleep(3)
+    pytest.fail("blender-gui is busy with another run")
+
+
 def _run_gui(script, *args, timeout=400):
+    _wait_for_free_screen()
     env = dict(os.environ, BLENDER_GUI_TIMEOUT=str(timeout - 60))
     proc = subprocess.run([TOOL, "run", script, *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=timeout, env=env)
@@ -104,6 +118,12 @@ def test_workflow_in_real_window(gui_inputs):
     assert r["solved"] and r["rms_px"] < 5.0 and r["n_inliers"] >= 6
     assert r["camera"] and r["scene_camera"] == r["camera"]
     assert r["view_perspective"] == 'CAMERA'
+    # the saved file opened again: the data is there and the overlays keep drawing without error
+    assert "GUI-RELOAD-DONE" in out, out[-3000:]
+    with open(os.path.join(out_dir, "reload.json")) as fh:
+        rl = json.load(fh)
+    assert rl == {"n_lines_2d": r["n_lines_2d"], "n_pairs": r["n_pairs"], "solved": True,
+                  "image_editor_shows_photo": True}, rl
     shots = sorted(f for f in os.listdir(out_dir) if f.endswith(".png"))
     assert len(shots) >= 5, shots
     print(f"\nGUI workflow: {r['n_lines_2d']} lines, {r['n_pairs']} pairs, RMS {r['rms_px']:.2f} px; "
