@@ -82,8 +82,7 @@ def _no_photo(layout):
     layout.label(text="Add a photo to start", icon='INFO')
 
 
-def draw_photo(self, context):
-    layout = self.layout
+def draw_photo(layout, context, photo):
     settings = context.scene.linepose
     row = layout.row()
     row.template_list("LINEPOSE_UL_photos", "", settings, "photos", settings, "active_photo_index", rows=2)
@@ -91,7 +90,6 @@ def draw_photo(self, context):
     col.operator("linepose.add_photo", text="", icon='ADD')
     col.operator("linepose.add_photo_from_image", text="", icon='IMAGE_DATA')
     col.operator("linepose.remove_photo", text="", icon='REMOVE')
-    photo = active_photo(context)
     if photo is None:
         _no_photo(layout)
         return
@@ -104,12 +102,7 @@ def draw_photo(self, context):
     layout.label(text=f"{K.width} × {K.height} px · focal {K.fx:.1f} px", icon='CAMERA_DATA')
 
 
-def draw_intrinsics(self, context):
-    layout = self.layout
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
+def draw_intrinsics(layout, context, photo):
     box = layout.column()
     box.prop(photo, "focal_unit", expand=True)
     if photo.focal_unit == 'MM':
@@ -127,13 +120,8 @@ def draw_intrinsics(self, context):
         r.prop(photo, "cy")
 
 
-def draw_lines(self, context):
-    layout = self.layout
+def draw_lines(layout, context, photo):
     settings = context.scene.linepose
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
     row = layout.row(align=True)
     if context.area.type == 'IMAGE_EDITOR':
         row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=STATE["running"],
@@ -151,24 +139,14 @@ def draw_lines(self, context):
                     icon='EDGESEL')
 
 
-def draw_lines_3d(self, context):
-    layout = self.layout
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
+def draw_lines_3d(layout, context, photo):
     row = layout.row()
     row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=2)
     col = row.column(align=True)
     col.operator("linepose.remove_line_3d", text="", icon='REMOVE')
 
 
-def draw_pairs(self, context):
-    layout = self.layout
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
+def draw_pairs(layout, context, photo):
     col = layout.column(align=True)
     col.operator("linepose.pair_selected_edge", icon='LINKED')
     col.operator("linepose.pair", text="Pair Active 2D + Active 3D Line", icon='LINKED')
@@ -183,13 +161,8 @@ def draw_pairs(self, context):
     col.operator("linepose.move_pair", text="", icon='TRIA_DOWN').direction = 'DOWN'
 
 
-def draw_solve(self, context):
-    layout = self.layout
+def draw_solve(layout, context, photo):
     settings = context.scene.linepose
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
     row = layout.row(align=True)
     row.scale_y = 1.4
     row.operator("linepose.solve", icon='PLAY')
@@ -213,12 +186,7 @@ def draw_solve(self, context):
         box.label(text=f"focal {photo.solved_fx:.1f} px (fixed)")
 
 
-def draw_camera(self, context):
-    layout = self.layout
-    photo = active_photo(context)
-    if photo is None:
-        _no_photo(layout)
-        return
+def draw_camera(layout, context, photo):
     col = layout.column(align=True)
     col.operator("linepose.create_camera", icon='OUTLINER_OB_CAMERA')
     col.operator("linepose.look_through", icon='VIEW_CAMERA')
@@ -234,15 +202,24 @@ def draw_camera(self, context):
             col.operator(op)
 
 
-def draw_io(self, context):
-    layout = self.layout
+def draw_io(layout, context, photo):
     row = layout.row(align=True)
     row.operator("linepose.import_pairs", icon='IMPORT')
     row.operator("linepose.export_pairs", icon='EXPORT')
 
 
+def _panel_draw(fn, needs_photo):
+    def draw(self, context):
+        photo = active_photo(context)
+        if needs_photo and photo is None:
+            _no_photo(self.layout)
+            return
+        fn(self.layout, context, photo)
+    return draw
+
+
 _SECTIONS = (
-    # (id, label, draw, default closed, parent id)
+    # (id, label, draw, default closed, parent id); all but "photo" and "io" need an active photo
     ("photo", "Photo", draw_photo, False, None),
     ("intrinsics", "Intrinsics", draw_intrinsics, True, "photo"),
     ("lines", "Lines", draw_lines, False, None),
@@ -262,7 +239,7 @@ def _make_panels():
                 "bl_idname": f"LINEPOSE_PT_{tag}_{sid}",
                 "bl_label": label,
                 "bl_space_type": space,
-                "draw": fn,
+                "draw": _panel_draw(fn, sid not in ("photo", "io")),
                 "poll": classmethod(lambda cls, context: getattr(context.scene, "linepose", None) is not None),
             }
             if closed:
