@@ -321,3 +321,53 @@ def test_bpy_image_wrapper_orientation():
     finally:
         bpy.data.images.remove(im)
         snapping.clear_cache()
+
+
+def test_snapping_on_the_sample_photos():
+    """On the shipped sample photos (Cycles renders of a textured building, examples/sample/), segments drawn
+    around the true edges (the visible pieces of the pairs files, true camera from truth.json) end up closer
+    to the true edges after snapping than as drawn. The brick and window texture has many edges parallel to
+    the model's, so not every segment snaps, and some snap to a neighbour: the figure is printed."""
+    bpy = pytest.importorskip("bpy")
+    import json
+
+    from solver import Intrinsics
+    from solver.geometry import project_points
+
+    sample = ROOT / "examples" / "sample"
+    truth = json.loads((sample / "truth.json").read_text())["cameras"]
+    report = []
+    for name in ("photo", "photo2"):
+        cam = truth[name]
+        ki = cam["intrinsics"]
+        K = Intrinsics(width=ki["width"], height=ki["height"], fx=ki["fx"], fy=ki["fy"], cx=ki["cx"], cy=ki["cy"])
+        R, t = np.array(cam["rotation"]), np.array(cam["translation"])
+        pairs = json.loads((sample / cam["pairs"]).read_text())["pairs"]
+        im = bpy.data.images.load(str(sample / cam["photo"]))
+        try:
+            snapping.clear_cache()
+            img = snapping.image_array(im)
+            for off in (1.5, 4.0):
+                rng = np.random.default_rng(11)
+                drawn, final, n_snapped = [], [], 0
+                for pr in pairs:
+                    a, b = project_points(R, t, K, np.array(pr["world"], dtype=float))
+                    d = (b - a) / np.hypot(*(b - a))
+                    n = np.array([-d[1], d[0]])
+                    i1, i2 = np.array(pr["image"], dtype=float)
+                    A, B = a + ((i1 - a) @ d) * d, a + ((i2 - a) @ d) * d
+                    for _ in range(5):
+                        e = rng.uniform(-off, off, 2)
+                        r = snapping.refine_segment(img, A + e[0] * n, B + e[1] * n)
+                        n_snapped += r.snapped
+                        drawn += list(e)
+                        final += [(p - a) @ n for p in (r.p1, r.p2)]
+                rms_d = float(np.sqrt(np.mean(np.square(drawn))))
+                rms_f = float(np.sqrt(np.mean(np.square(final))))
+                report.append(f"{name} drawn ±{off:g} px: RMS {rms_d:.2f} -> {rms_f:.2f} px "
+                              f"({n_snapped}/{len(final) // 2} snapped)")
+                assert rms_f < rms_d, report[-1]
+        finally:
+            bpy.data.images.remove(im)
+            snapping.clear_cache()
+    print("\nsnapping on the sample photos: " + "; ".join(report))
