@@ -259,8 +259,8 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             self._press = (mx, my)
             self._region_ptr = region.as_pointer()
             if uid is not None and end in (1, 2) and not event.shift:
-                line = self._line_by_uid(photo, uid)
                 self._mode, self._uid, self._end = 'MOVE', uid, end
+                line = self._line(photo)
                 self._orig = (tuple(line.p1), tuple(line.p2))
                 select_line(photo, uid)
             else:
@@ -283,11 +283,6 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
 
         return {'PASS_THROUGH'}
 
-    @staticmethod
-    def _line_by_uid(photo, uid):
-        i = line_index(photo, uid)
-        return photo.lines_2d[i] if i >= 0 else None
-
     def _modal_drag(self, context, event, photo, size):
         region = self._find_region(context)
         if region is None:
@@ -297,7 +292,10 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         scene = context.scene
 
         if event.type in {'ESC', 'RIGHTMOUSE'} and event.value == 'PRESS':
+            uid = self._uid
             self._cancel_drag(photo)
+            if scene.linepose.live_solve and uid is not None and line_is_paired(photo, uid):
+                live_solve(scene, photo)       # the pose of the restored line, not of the abandoned drag
             _redraw(context)
             return {'RUNNING_MODAL'}
 

@@ -302,6 +302,23 @@ def _screen_of(px):
     return gui.to_screen(reg, *reg.view2d.view_to_region(px[0] / w, 1.0 - px[1] / h, clip=False))
 
 
+def cancel_drag():
+    """Start drawing a line in the sky, press Esc before releasing: no line is added, the tool keeps running."""
+    STATE["n_before_cancel"] = len(photo().lines_2d)
+    (x1, y1), (x2, y2) = _screen_of((120, 50)), _screen_of((320, 70))
+    gui._x("mousemove", int(x1), int(y1), "sleep", 0.1, "mousedown", 1, "sleep", 0.1,
+           "mousemove", int((x1 + x2) / 2), int((y1 + y2) / 2), "sleep", 0.2, "mousemove", int(x2), int(y2),
+           "sleep", 0.3, "key", "Escape", "sleep", 0.2, "mouseup", 1)
+
+
+def cancel_drag_check():
+    draw = __import__("bl_ext.user_default.linepose.linepose_addon.operators.draw", fromlist=["STATE"])
+    STATE["n_after_cancel"] = len(photo().lines_2d)
+    STATE["running_after_cancel"] = draw.STATE["running"]
+    log(f"Esc during a drag: {STATE['n_before_cancel']} -> {STATE['n_after_cancel']} lines, "
+        f"tool running {draw.STATE['running']}")
+
+
 def move_end_drag():
     """Drag the end of the first line 25 px away (an endpoint move, not a new line)."""
     ln = photo().lines_2d[0]
@@ -593,6 +610,7 @@ def build_steps():
         steps += [(lambda k=k: drag_line(k), 1.6), (lambda k=k: record_line(k), 0.3)]
     steps += [(after_drags, 1.0), (extra_line_draw, 2.0), (extra_line_delete, 1.0), (extra_line_undo, 1.5),
               (extra_line_check_undo, 1.5), (extra_line_delete_again, 1.0), (zoom_check, 1.5), (zoom_after, 1.0),
+              (cancel_drag, 2.0), (cancel_drag_check, 0.3),
               (move_end_drag, 1.6), (move_end_check_and_undo, 1.0), (move_end_redo, 1.0),
               (move_end_undo_again, 1.0), (move_end_done, 0.5), (enter_edit_mode, 1.0)]
     for k in range(N_LINES):

@@ -101,7 +101,8 @@ def test_workflow_in_real_window(gui_inputs):
     assert st["end_after_undo"] == pytest.approx(st["end_before"], abs=1e-3)
     assert st["end_after_redo"] == pytest.approx(st["end_moved"], abs=1e-3)
     assert st["end_final"] == pytest.approx(st["end_before"], abs=1e-3)
-    # Esc leaves the tool
+    # Esc during a drag abandons the new line and keeps the tool running; Esc otherwise leaves the tool
+    assert st["n_after_cancel"] == st["n_before_cancel"] and st["running_after_cancel"] is True
     assert st["tool_running_after_esc"] is False
     # lines are stored in photo pixels inside the 1280 x 960 photo
     for _uid, p1, p2 in r["lines_2d"]:
