@@ -294,6 +294,8 @@ def test_panels_in_both_editors(linepose, mods):
     panels = mods["panels"]
     assert panels._op_registered("linepose.solve")
     assert not panels._op_registered("linepose.no_such_operator")
+    # the texture part registers its operators: the Camera & Texture panel shows their buttons
+    assert panels._op_registered("linepose.project_photo") and panels._op_registered("linepose.bake_texture")
 
 
 def test_timing_probe_and_load_post_reset(linepose, scene, mods):
