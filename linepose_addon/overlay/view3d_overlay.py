@@ -19,20 +19,25 @@ def draw_view3d_lines():
         return
     _by2, by3 = common.pair_maps(photo)
     ui = context.preferences.view.ui_scale
+    depth = gpu.state.depth_test_get()
     gpu.state.blend_set('ALPHA')
-    gpu.state.depth_test_set('NONE')
+    gpu.state.depth_test_set('NONE')       # always visible, also behind the model
     active_i = photo.active_line_3d_index
+    layers = {}                              # one draw call per style
     for k, ln in enumerate(photo.lines_3d):
-        seg = [(tuple(ln.p1), tuple(ln.p2))]
+        seg = (tuple(ln.p1), tuple(ln.p2))
         pi = by3.get(ln.uid)
         col = common.pair_color(pi) if pi is not None else common.UNPAIRED
         if k == active_i:
-            draw_segments(seg, (0, 0, 0), 8.0 * ui, alpha=0.6)
-            draw_segments(seg, common.ACTIVE, 5.0 * ui)
+            layers.setdefault((0, (0, 0, 0), 8.0 * ui, 0.6), []).append(seg)
+            layers.setdefault((1, common.ACTIVE, 5.0 * ui, 1.0), []).append(seg)
         else:
-            draw_segments(seg, (0, 0, 0), 5.0 * ui, alpha=0.5)
-        draw_segments(seg, col, 3.0 * ui)
+            layers.setdefault((0, (0, 0, 0), 5.0 * ui, 0.5), []).append(seg)
+        layers.setdefault((2, tuple(col), 3.0 * ui, 1.0), []).append(seg)
+    for (_layer, color, width, alpha), segs in sorted(layers.items(), key=lambda kv: kv[0][0]):
+        draw_segments(segs, color, width, alpha)
     gpu.state.blend_set('NONE')
+    gpu.state.depth_test_set(depth)
 
 
 def draw_view3d_labels():
