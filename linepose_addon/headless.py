@@ -27,15 +27,22 @@ __all__ = [
     "active_photo",
     "add_lines_3d_from_edit_mesh",
     "add_photo",
+    "add_point_pair",
+    "add_point_pair_from_edit_mesh",
     "apply_exif",
     "create_or_update_camera",
     "enabled_pairs",
+    "enabled_points",
     "export_pairs",
     "import_pairs",
     "pair_lines",
+    "point_values",
     "remove_line_2d",
     "remove_line_3d",
     "remove_photo",
+    "remove_point_pair",
+    "selected_vertex",
+    "set_point_2d",
     "solve_photo",
     "unpair",
 ]
@@ -319,6 +326,137 @@ def enabled_pairs(photo) -> tuple[list[int], np.ndarray, np.ndarray]:
     return idx, np.array(a, dtype=float).reshape(-1, 2, 2), np.array(b, dtype=float).reshape(-1, 2, 3)
 
 
+# --- point pairs ---------------------------------------------------------------------------------------------
+
+def _vec(values, n: int, what: str) -> list[float]:
+    try:
+        v = [float(x) for x in values]
+    except (TypeError, ValueError):
+        raise LinePoseError(f"{what} must be {n} numbers, got {values!r}") from None
+    if len(v) != n:
+        raise LinePoseError(f"{what} must be {n} numbers, got {len(v)}")
+    if not all(math.isfinite(x) for x in v):
+        raise LinePoseError(f"{what} must be finite, got {v}")
+    return v
+
+
+def _check_on_photo(photo, p2d: list[float]) -> None:
+    w, h = image_size(photo)
+    if not (0.0 <= p2d[0] <= w and 0.0 <= p2d[1] <= h):
+        raise LinePoseError(f"Photo point ({p2d[0]:.1f}, {p2d[1]:.1f}) px is outside the {w}x{h} photo")
+
+
+def _set_point(pt, p2d: list[float], p3d: list[float]) -> None:
+    pt.p2d, pt.p3d = p2d, p3d
+    pt.exact = " ".join(repr(float(v)) for v in (*p2d, *p3d))
+
+
+def point_values(pt) -> tuple[np.ndarray, np.ndarray]:
+    """(p2d (2,), p3d (3,)) of a point pair in double precision: the values it was set from while the stored
+    single-precision ``p2d`` / ``p3d`` still round to them, else the stored values (it was edited since)."""
+    a = np.array(pt.p2d, dtype=float)
+    b = np.array(pt.p3d, dtype=float)
+    try:
+        ex = np.array([float(v) for v in pt.exact.split()], dtype=float)
+    except ValueError:
+        return a, b
+    if ex.shape != (5,):
+        return a, b
+    stored = np.concatenate([a, b]).astype(np.float32)
+    if np.array_equal(ex.astype(np.float32), stored):
+        return ex[:2].copy(), ex[2:].copy()
+    return a, b
+
+
+def add_point_pair(photo, p2d, p3d, source: str = "") -> int:
+    """Add a point pair: ``p2d`` (2,) photo pixels (top-left origin, y down, on the photo), ``p3d`` (3,) world
+    metres. Returns its index (it becomes the active, selected point pair). LinePoseError for non-finite values
+    or a photo point outside the image; nothing is added then."""
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    a = _vec(p2d, 2, "Photo point")
+    b = _vec(p3d, 3, "World point")
+    _check_on_photo(photo, a)
+    for other in photo.points:
+        other.select = False
+    pt = photo.points.add()
+    pt.uid = new_uid(photo.points)
+    _set_point(pt, a, b)
+    pt.source, pt.enabled, pt.select = str(source), True, True
+    photo.active_point_index = len(photo.points) - 1
+    return photo.active_point_index
+
+
+def selected_vertex(context) -> tuple[np.ndarray, str]:
+    """(world position (3,), object name) of the ONE vertex selected in the meshes in Edit Mode (object
+    transform applied). LinePoseError, saying what to do, if no mesh is in Edit Mode or not exactly one vertex
+    is selected."""
+    import bmesh
+
+    objs = _edit_meshes(context)
+    if not objs:
+        raise LinePoseError("No mesh in Edit Mode: select a mesh, press Tab and select one vertex")
+    found = []
+    for obj in objs:
+        bm = bmesh.from_edit_mesh(obj.data)
+        mw = np.array(obj.matrix_world, dtype=float)
+        for v in bm.verts:
+            if v.select and not v.hide:
+                found.append((mw[:3, :3] @ np.array(v.co, dtype=float) + mw[:3, 3], obj.name))
+                if len(found) > 1:
+                    break
+        if len(found) > 1:
+            break
+    if len(found) != 1:
+        what = "no vertex" if not found else "more than one vertex"
+        raise LinePoseError(f"Select exactly one mesh vertex in Edit Mode for a point pair ({what} selected)")
+    return found[0]
+
+
+def add_point_pair_from_edit_mesh(context, photo, p2d) -> int:
+    """A point pair from the single vertex selected in Edit Mode (world coordinates) and the photo position
+    ``p2d`` (px). Returns its index. LinePoseError (nothing added) if not exactly one vertex is selected."""
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    a = _vec(p2d, 2, "Photo point")
+    _check_on_photo(photo, a)
+    X, source = selected_vertex(context)
+    return add_point_pair(photo, a, X.tolist(), source)
+
+
+def set_point_2d(photo, index: int, p2d) -> None:
+    """Move the photo point of point pair ``index`` (px); the last solve's residual of it is then stale."""
+    if not 0 <= index < len(photo.points):
+        raise LinePoseError(f"No point pair at index {index} ({len(photo.points)} point pairs)")
+    a = _vec(p2d, 2, "Photo point")
+    _check_on_photo(photo, a)
+    pt = photo.points[index]
+    _set_point(pt, a, point_values(pt)[1].tolist())
+
+
+def remove_point_pair(photo, index: int | None = None) -> None:
+    """Remove a point pair (default: the active one)."""
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    i = photo.active_point_index if index is None else index
+    if not 0 <= i < len(photo.points):
+        raise LinePoseError(f"No point pair at index {i} ({len(photo.points)} point pairs)")
+    photo.points.remove(i)
+    photo.active_point_index = min(max(i, 0), max(len(photo.points) - 1, 0))
+
+
+def enabled_points(photo) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """(point pair indices, points_2d (M, 2) px, points_3d (M, 3) world) of the enabled point pairs."""
+    idx, a, b = [], [], []
+    for i, pt in enumerate(photo.points):
+        if pt.enabled:
+            p2, p3 = point_values(pt)
+            idx.append(i)
+            a.append(p2)
+            b.append(p3)
+    return idx, np.array(a, dtype=float).reshape(-1, 2), np.array(b, dtype=float).reshape(-1, 3)
+
+
 # --- solving -------------------------------------------------------------------------------------------------
 
 def _finite(x, default=0.0):
@@ -331,9 +469,11 @@ def _finite(x, default=0.0):
 
 def solve_photo(scene, photo, *, use_last_pose: bool = False, threshold_px: float | None = None,
                 method: str = "auto"):
-    """Solve the photo's camera from its enabled pairs with ``solver.solve_pose``; returns the PoseResult.
+    """Solve the photo's camera from its enabled line and point pairs with ``solver.solve_pose``; returns the
+    PoseResult (points count toward the minimum number of pairs, e.g. 3 lines + 1 point).
 
-    Writes the pose, intrinsics, RMS, inliers, σ and per-pair residual / inlier flag into the photo (the
+    Writes the pose, intrinsics, RMS, inliers (lines + points), σ and per-pair / per-point residual and inlier
+    flag into the photo (the
     camera object is updated separately, see :func:`create_or_update_camera`). ``use_last_pose`` starts from
     the previous solution. On any error (PhotoError, LinePoseError, SolverError) nothing is changed.
     """
@@ -341,15 +481,26 @@ def solve_photo(scene, photo, *, use_last_pose: bool = False, threshold_px: floa
         raise LinePoseError("No photo: add a photo first")
     K = photo_intrinsics(photo)
     idx, L2, L3 = enabled_pairs(photo)
+    pidx, P2, P3 = enabled_points(photo)
     initial = None
     if use_last_pose and photo.solved:
         initial = (np.array(photo.rotation, dtype=float).reshape(3, 3), np.array(photo.translation, dtype=float))
     res = solve_pose(L2, L3, K, initial=initial, robust=True, estimate_focal=bool(photo.estimate_focal),
-                     method=method, threshold_px=threshold_px)
+                     method=method, threshold_px=threshold_px,
+                     points_2d=P2 if len(pidx) else None, points_3d=P3 if len(pidx) else None)
+    p_res = np.asarray(res.point_residuals_px, dtype=float).ravel()
+    p_in = np.asarray(res.point_inliers, dtype=bool).ravel()
+    if len(p_res) != len(pidx) or len(p_in) != len(pidx):   # a method that does not use points ("seed")
+        from ..solver.geometry import project_points
+
+        p_res = np.linalg.norm(project_points(res.rotation, res.translation, res.intrinsics, P3) - P2, axis=1) \
+            if len(pidx) else np.zeros(0)
+        thr = 4.0 if threshold_px is None else float(threshold_px)
+        p_in = p_res <= thr
 
     photo.solved = True
     photo.rms_px = _finite(res.rms_px)
-    photo.n_inliers = int(np.count_nonzero(res.inliers))
+    photo.n_inliers = int(np.count_nonzero(res.inliers)) + int(np.count_nonzero(p_in))
     photo.iterations = int(res.iterations)
     photo.method = str(res.method)
     photo.rotation = [float(v) for v in np.asarray(res.rotation, dtype=float).ravel()]
@@ -367,18 +518,24 @@ def solve_photo(scene, photo, *, use_last_pose: bool = False, threshold_px: floa
     for k, i in enumerate(idx):
         photo.pairs[i].residual_px = _finite(res.residuals_px[k])
         photo.pairs[i].inlier = bool(res.inliers[k])
+    for pt in photo.points:
+        pt.residual_px, pt.inlier = 0.0, False
+    for k, i in enumerate(pidx):
+        photo.points[i].residual_px = _finite(p_res[k])
+        photo.points[i].inlier = bool(p_in[k])
     return res
 
 
 # --- JSON ----------------------------------------------------------------------------------------------------
 
 def import_pairs(scene, photo, path: str):
-    """Replace the photo's lines and pairs by those of a ``linepose-pairs/1`` file; returns the photo.
+    """Replace the photo's lines, pairs and point pairs by those of a ``linepose-pairs/1`` file; returns the photo.
 
     With ``photo=None`` a new photo is added from the file's ``image_path`` (relative paths are taken from the
     JSON file's folder). The image size must match the file's ``width`` x ``height``; the file's intrinsics,
-    when present, become the photo's (focal length in pixels, principal point). Point pairs are not part of
-    the add-on's data model and are ignored. PairsFileError / LinePoseError on bad input; nothing changes then.
+    when present, become the photo's (focal length in pixels, principal point). The file's ``points`` become
+    the photo's point pairs (values kept exactly). PairsFileError / LinePoseError on bad input; nothing changes
+    then.
     """
     from ..solver.pairs_json import load_pairs
 
@@ -406,6 +563,7 @@ def import_pairs(scene, photo, path: str):
     photo.pairs.clear()
     photo.lines_2d.clear()
     photo.lines_3d.clear()
+    photo.points.clear()
     for i in range(len(pf.lines_2d)):
         a = photo.lines_2d.add()
         a.uid = i + 1
@@ -417,7 +575,13 @@ def import_pairs(scene, photo, path: str):
         pair = photo.pairs.add()
         pair.line_2d_uid = pair.line_3d_uid = i + 1
         pair.enabled = True
+    for i in range(len(pf.points_2d)):
+        pt = photo.points.add()
+        pt.uid = i + 1
+        _set_point(pt, [float(v) for v in pf.points_2d[i]], [float(v) for v in pf.points_3d[i]])
+        pt.source, pt.enabled = "import", True
     photo.active_line_2d_index = photo.active_line_3d_index = photo.active_pair_index = 0
+    photo.active_point_index = 0
     if K is not None:
         photo.focal_unit = 'PX'
         photo.focal_px = float(K.fx)
@@ -439,11 +603,13 @@ def _check_size_file(img_path: str, pf) -> tuple[int, int]:
 
 
 def export_pairs(photo, path: str) -> int:
-    """Write the photo's enabled pairs as ``linepose-pairs/1`` (with the image path, relative to the JSON file's
-    folder when possible, and the intrinsics); returns the number of pairs written."""
+    """Write the photo's enabled line pairs and point pairs as ``linepose-pairs/1`` (with the image path,
+    relative to the JSON file's folder when possible, and the intrinsics); returns the number of pairs written
+    (lines + points)."""
     from ..solver.pairs_json import PairsFile, dump_pairs
 
     idx, L2, L3 = enabled_pairs(photo)
+    pidx, P2, P3 = enabled_points(photo)
     w, h = image_size(photo)
     K = photo_intrinsics(photo)
     img = photo.image
@@ -454,6 +620,6 @@ def export_pairs(photo, path: str) -> int:
         except ValueError:  # another drive (Windows)
             pass
     pf = PairsFile(width=w, height=h, image_path=image_path, intrinsics=K, lines_2d=L2, lines_3d=L3,
-                   points_2d=np.zeros((0, 2)), points_3d=np.zeros((0, 3)))
+                   points_2d=P2, points_3d=P3)
     dump_pairs(path, pf)
-    return len(idx)
+    return len(idx) + len(pidx)

@@ -6,6 +6,7 @@ Conventions (see DEVELOPERS.md):
 - 2D line endpoints are photo pixels: origin at the top-left corner, x right, y down, the centre of the
   top-left pixel is (0.5, 0.5).
 - 3D line endpoints are Blender world coordinates in metres (object transforms already applied).
+- Point pairs (``LinePosePhoto.points``): ``p2d`` in photo pixels like the 2D lines, ``p3d`` in world metres.
 - ``rotation`` / ``translation`` are the computer-vision pose world->camera ``x_c = R X + t`` (camera x right,
   y down, z forward); ``rotation`` is stored row-major. The Blender camera is derived from them in
   :func:`linepose_addon.camera.pose_to_blender_matrix_world`.
@@ -53,6 +54,27 @@ class LinePosePair(bpy.types.PropertyGroup):
     inlier: BoolProperty(name="Inlier", default=False, description="The last solve kept this pair")
 
 
+class LinePosePointPair(bpy.types.PropertyGroup):
+    """A photo pixel and the world point it shows (e.g. a mesh vertex clicked on the photo)."""
+
+    uid: IntProperty(name="UID", description="Identifier of the point pair, unique within its photo", default=0)
+    p2d: FloatVectorProperty(name="Photo Point", size=2,
+                             description="Position on the photo in pixels (top-left origin, y down)")
+    p3d: FloatVectorProperty(name="World Point", size=3, subtype='XYZ', unit='LENGTH',
+                             description="The point in world coordinates")
+    source: StringProperty(name="Source", description="Where the world point came from (object name, import)")
+    enabled: BoolProperty(name="Enabled", default=True, description="Use this point pair when solving")
+    residual_px: FloatProperty(name="Residual", subtype='PIXEL', default=0.0,
+                               description="Distance of the reprojected world point to the photo point after the "
+                                           "last solve")
+    inlier: BoolProperty(name="Inlier", default=False, description="The last solve kept this point pair")
+    select: BoolProperty(name="Select", default=False)
+    # p2d / p3d are single precision; ``exact`` keeps the double values they were set from ("u v x y z", repr)
+    # so imported / typed coordinates survive a save and an export bit for bit. It is used only while p2d / p3d
+    # still round to those values (any edit of p2d / p3d makes it stale): see headless.point_values.
+    exact: StringProperty(name="Exact Values", options={'HIDDEN'})
+
+
 def _poll_camera(_self, obj):
     return obj.type == 'CAMERA'
 
@@ -95,6 +117,8 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     active_line_3d_index: IntProperty(name="Active 3D Line", default=0)
     pairs: CollectionProperty(type=LinePosePair)
     active_pair_index: IntProperty(name="Active Pair", default=0)
+    points: CollectionProperty(type=LinePosePointPair)
+    active_point_index: IntProperty(name="Active Point Pair", default=0)
 
     camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=_poll_camera,
                             description="The Blender camera of this photo")
@@ -128,7 +152,7 @@ class LinePoseSettings(bpy.types.PropertyGroup):
                              description="Solve again whenever a line or pair changes")
 
 
-CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePhoto, LinePoseSettings)
+CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePointPair, LinePosePhoto, LinePoseSettings)
 
 
 def register():

@@ -4,7 +4,11 @@
 - left-drag on the photo draws a 2D line (snapped to the nearest edge on release when Scene.linepose.snap_edges);
 - left-drag starting near an endpoint moves that endpoint (Shift: draw a new line anyway);
 - left-click on a line selects it (makes it the active 2D line); a click on empty photo deselects;
-- X / Delete deletes the selected line (and the pairs that use it); Ctrl+Z / Ctrl+Shift+Z undo / redo;
+- Ctrl+click on the photo with exactly one mesh vertex selected in Edit Mode adds a point pair there (no
+  snapping; otherwise the status bar says what to do and nothing changes); dragging a point's marker moves it,
+  a click on it selects it;
+- X / Delete deletes the selected line (and the pairs that use it) or point pair; Ctrl+Z / Ctrl+Shift+Z undo /
+  redo;
 - wheel, middle mouse, Ctrl/Shift + wheel, trackpad, the sidebar and other areas keep working (events pass through);
 - Esc or right-click leaves the tool.
 
@@ -12,8 +16,9 @@ Endpoints are stored in photo pixels (top-left origin, y down, pixel centres at 
 pan: region pixels <-> Image Editor view space (UV 0..1, v up) through ``region.view2d``, then
 ``x = u * width``, ``y = (1 - v) * height``.
 
-Live solve: with Scene.linepose.live_solve on and enough enabled pairs, the photo is solved again on every mouse
-move while an endpoint of a paired line is dragged (from the last pose, so it is fast) and the overlay follows.
+Live solve: with Scene.linepose.live_solve on and enough enabled pairs (lines + points), the photo is solved
+again on every mouse move while an endpoint of a paired line or an enabled point is dragged (from the last pose,
+so it is fast) and the overlay follows.
 """
 
 import time
@@ -32,7 +37,7 @@ MIN_DRAG_PX = 5.0        # shorter drags are clicks
 LIVE_MIN_PAIRS = 4
 
 # what the overlay needs to know about the running tool (one tool at a time)
-STATE = {"running": False, "hover_uid": None, "hover_end": None, "last_snap": ""}
+STATE = {"running": False, "hover_uid": None, "hover_end": None, "hover_point": None, "last_snap": ""}
 
 
 # --- coordinates ------------------------------------------------------------------------------------------------
@@ -69,6 +74,34 @@ def hit_test(photo, region, size, mx, my):
     return None, None
 
 
+def hit_test_point(photo, region, size, mx, my):
+    """uid of the point pair whose photo marker is under the region point (within ENDPOINT_HIT_PX), or None."""
+    best, best_d = None, ENDPOINT_HIT_PX
+    for pt in photo.points:
+        q = image_to_region(region, size, *pt.p2d)
+        d = ((q[0] - mx) ** 2 + (q[1] - my) ** 2) ** 0.5
+        if d <= best_d:
+            best, best_d = pt.uid, d
+    return best
+
+
+def point_index(photo, uid):
+    for i, pt in enumerate(photo.points):
+        if pt.uid == uid:
+            return i
+    return -1
+
+
+def select_point(photo, uid):
+    """Make the point pair ``uid`` the only selected item (lines deselected) and the active point pair."""
+    for i, pt in enumerate(photo.points):
+        pt.select = pt.uid == uid
+        if pt.uid == uid:
+            photo.active_point_index = i
+    for line in photo.lines_2d:
+        line.select = False
+
+
 def line_index(photo, uid):
     for i, line in enumerate(photo.lines_2d):
         if line.uid == uid:
@@ -77,11 +110,13 @@ def line_index(photo, uid):
 
 
 def select_line(photo, uid):
-    """Make the line with ``uid`` the only selected and the active one (uid None: deselect all)."""
+    """Make the line with ``uid`` the only selected and the active one (uid None: deselect all, points too)."""
     for i, line in enumerate(photo.lines_2d):
         line.select = line.uid == uid
         if line.uid == uid:
             photo.active_line_2d_index = i
+    for pt in photo.points:
+        pt.select = False
 
 
 def delete_line(photo, uid):
@@ -113,7 +148,8 @@ def snap_line(scene, photo, line):
 # --- live solve -------------------------------------------------------------------------------------------------
 
 def enabled_pair_count(photo):
-    return sum(1 for p in photo.pairs if p.enabled)
+    """Enabled line pairs + enabled point pairs (the solver counts both toward its minimum)."""
+    return sum(1 for p in photo.pairs if p.enabled) + sum(1 for p in photo.points if p.enabled)
 
 
 def live_solve(scene, photo):
@@ -155,8 +191,9 @@ def _area_region_under_mouse(context, event):
     return None, None
 
 
-STATUS = ("LinePose: drag to draw a line · drag an end to move it (Shift: new line) · click to select · "
-          "X delete · Ctrl+Z undo · wheel/MMB zoom & pan · Esc / right-click to leave")
+STATUS = ("LinePose: drag to draw a line · drag an end or point to move it (Shift: new line) · click to select · "
+          "Ctrl+click: point pair with the selected vertex · X delete · Ctrl+Z undo · wheel/MMB zoom & pan · "
+          "Esc / right-click to leave")
 
 
 class LINEPOSE_OT_draw_lines(bpy.types.Operator):
@@ -193,7 +230,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         self._press = (0.0, 0.0)
         self._orig = None
         self._region_ptr = 0
-        STATE.update(running=True, hover_uid=None, hover_end=None, last_snap="")
+        STATE.update(running=True, hover_uid=None, hover_end=None, hover_point=None, last_snap="")
         context.workspace.status_text_set(STATUS)
         context.window_manager.modal_handler_add(self)
         _redraw(context)
@@ -201,7 +238,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
 
     # -- helpers
     def _finish(self, context):
-        STATE.update(running=False, hover_uid=None, hover_end=None)
+        STATE.update(running=False, hover_uid=None, hover_end=None, hover_point=None)
         context.workspace.status_text_set(None)
         _redraw(context)
 
@@ -224,6 +261,38 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
     def _line(self, photo):
         i = line_index(photo, self._uid)
         return photo.lines_2d[i] if i >= 0 else None
+
+    def _point(self, photo):
+        i = point_index(photo, self._uid)
+        return photo.points[i] if i >= 0 else None
+
+    def _add_point(self, context, photo, region, size, mx, my):
+        """Ctrl+click: a point pair at the click with the single selected vertex; else say what to do."""
+        from .. import headless
+
+        p = region_to_image(region, size, mx, my)
+        try:
+            i = headless.add_point_pair_from_edit_mesh(context, photo, p)
+        except headless.LinePoseError as exc:
+            msg = f"Point pair not added: {exc}"
+            STATE["last_snap"] = msg
+            self.report({'WARNING'}, msg)
+            context.workspace.status_text_set(msg + "   ·   " + STATUS)
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+        pt = photo.points[i]
+        select_point(photo, pt.uid)
+        msg = f"point pair P{pt.uid} at ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ {pt.source} vertex"
+        STATE["last_snap"] = msg
+        self.report({'INFO'}, msg)
+        context.workspace.status_text_set(STATUS)
+        if context.scene.linepose.live_solve and pt.enabled:
+            err = live_solve(context.scene, photo)
+            if err:
+                STATE["last_snap"] = err
+        bpy.ops.ed.undo_push(message="LinePose: add point pair")
+        _redraw(context)
+        return {'RUNNING_MODAL'}
 
     # -- events
     def modal(self, context, event):
@@ -248,16 +317,29 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         mx, my = event.mouse_x - region.x, event.mouse_y - region.y
 
         if event.type == 'MOUSEMOVE':
-            uid, end = hit_test(photo, region, size, mx, my)
-            if (uid, end) != (STATE["hover_uid"], STATE["hover_end"]):
-                STATE.update(hover_uid=uid, hover_end=end)
+            pu = hit_test_point(photo, region, size, mx, my)
+            uid, end = (None, None) if pu is not None else hit_test(photo, region, size, mx, my)
+            if (uid, end, pu) != (STATE["hover_uid"], STATE["hover_end"], STATE["hover_point"]):
+                STATE.update(hover_uid=uid, hover_end=end, hover_point=pu)
                 area.tag_redraw()
             return {'PASS_THROUGH'}
 
+        if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and event.ctrl and not (event.alt or event.shift):
+            return self._add_point(context, photo, region, size, mx, my)
+
         if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and not (event.ctrl or event.alt):
-            uid, end = hit_test(photo, region, size, mx, my)
             self._press = (mx, my)
             self._region_ptr = region.as_pointer()
+            pu = None if event.shift else hit_test_point(photo, region, size, mx, my)
+            if pu is not None:
+                self._mode, self._uid, self._end = 'POINT', pu, 0
+                pt = self._point(photo)
+                self._orig = (tuple(pt.p2d), pt.exact)
+                self._moved = False
+                select_point(photo, pu)
+                area.tag_redraw()
+                return {'RUNNING_MODAL'}
+            uid, end = hit_test(photo, region, size, mx, my)
             if uid is not None and end in (1, 2) and not event.shift:
                 self._mode, self._uid, self._end = 'MOVE', uid, end
                 line = self._line(photo)
@@ -271,13 +353,20 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
 
         if event.type in {'X', 'DEL'} and event.value == 'PRESS' and not (event.ctrl or event.alt or event.shift):
             sel = [line.uid for line in photo.lines_2d if line.select]
-            if not sel:
-                self.report({'INFO'}, "No line selected")
+            sel_pts = [i for i, pt in enumerate(photo.points) if pt.select]
+            if not sel and not sel_pts:
+                self.report({'INFO'}, "No line or point selected")
                 return {'RUNNING_MODAL'}
             n_pairs = sum(delete_line(photo, uid) for uid in sel)
-            msg = f"Deleted {len(sel)} line(s)" + (f" and {n_pairs} pair(s)" if n_pairs else "")
+            for i in reversed(sel_pts):
+                photo.points.remove(i)
+            photo.active_point_index = min(photo.active_point_index, max(len(photo.points) - 1, 0))
+            parts = [f"{len(sel)} line(s)"] if sel else []
+            parts += [f"{len(sel_pts)} point pair(s)"] if sel_pts else []
+            parts += [f"{n_pairs} pair(s)"] if n_pairs else []
+            msg = "Deleted " + " and ".join(parts)
             self.report({'INFO'}, msg)
-            bpy.ops.ed.undo_push(message="LinePose: delete line")
+            bpy.ops.ed.undo_push(message="LinePose: delete")
             _redraw(context)
             return {'RUNNING_MODAL'}
 
@@ -292,12 +381,20 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         scene = context.scene
 
         if event.type in {'ESC', 'RIGHTMOUSE'} and event.value == 'PRESS':
-            uid = self._uid
+            uid, mode = self._uid, self._mode
             self._cancel_drag(photo)
+            if mode == 'POINT':
+                if scene.linepose.live_solve:
+                    live_solve(scene, photo)
+                _redraw(context)
+                return {'RUNNING_MODAL'}
             if scene.linepose.live_solve and uid is not None and line_is_paired(photo, uid):
                 live_solve(scene, photo)       # the pose of the restored line, not of the abandoned drag
             _redraw(context)
             return {'RUNNING_MODAL'}
+
+        if self._mode == 'POINT':
+            return self._modal_point(context, event, photo, size, region, mx, my)
 
         if event.type in {'MOUSEMOVE', 'INBETWEEN_MOUSEMOVE'}:
             t_event = time.perf_counter()
@@ -360,9 +457,52 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             return {'PASS_THROUGH'}
         return {'RUNNING_MODAL'}
 
+    def _modal_point(self, context, event, photo, size, region, mx, my):
+        """Dragging a point pair's photo marker (no snapping); the point stays on the photo."""
+        from .. import headless
+
+        scene = context.scene
+        pt = self._point(photo)
+        if pt is None:
+            self._mode = None
+            return {'RUNNING_MODAL'}
+        if event.type in {'MOUSEMOVE', 'INBETWEEN_MOUSEMOVE'}:
+            t_event = time.perf_counter()
+            moved = ((mx - self._press[0]) ** 2 + (my - self._press[1]) ** 2) ** 0.5
+            if not self._moved and moved < MIN_DRAG_PX:
+                return {'RUNNING_MODAL'}
+            self._moved = True
+            x, y = region_to_image(region, size, mx, my)
+            headless.set_point_2d(photo, point_index(photo, pt.uid),
+                                  (min(max(x, 0.0), size[0]), min(max(y, 0.0), size[1])))
+            if scene.linepose.live_solve and pt.enabled:
+                STATE["last_snap"] = live_solve(scene, photo)
+            timing.mark_event(t_event)
+            _redraw_image_windows(context)
+            return {'RUNNING_MODAL'}
+        if event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
+            self._mode = None
+            if self._moved:
+                STATE["last_snap"] = f"point pair P{pt.uid} moved to ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px"
+                if scene.linepose.live_solve and pt.enabled:
+                    err = live_solve(scene, photo)
+                    if err:
+                        STATE["last_snap"] = err
+                bpy.ops.ed.undo_push(message="LinePose: move point")
+            _redraw(context)
+            return {'RUNNING_MODAL'}
+        if event.type in {'WHEELUPMOUSE', 'WHEELDOWNMOUSE', 'MIDDLEMOUSE', 'TRACKPADPAN', 'TRACKPADZOOM'}:
+            return {'PASS_THROUGH'}
+        return {'RUNNING_MODAL'}
+
     def _cancel_drag(self, photo):
         mode, orig = self._mode, self._orig
         self._mode = None
+        if mode == 'POINT':
+            pt = self._point(photo)
+            if pt is not None and orig is not None and self._moved:
+                pt.p2d, pt.exact = orig     # exactly as before the drag
+            return
         line = self._line(photo)
         if line is None:
             return
@@ -432,4 +572,4 @@ CLASSES = (LINEPOSE_OT_draw_lines, LINEPOSE_OT_snap_line_2d)
 
 
 def unregister():
-    STATE.update(running=False, hover_uid=None, hover_end=None)
+    STATE.update(running=False, hover_uid=None, hover_end=None, hover_point=None)
