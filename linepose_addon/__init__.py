@@ -18,6 +18,7 @@ MODULES = (
     "operators.photos",
     "operators.lines",
     "operators.pairs",
+    "operators.points",
     "operators.solve",
     "operators.camera_ops",
     "operators.io",
