@@ -39,7 +39,8 @@ def _errors(R, t, pb):
 def _ml(pb, mask=None, estimate_focal=False, K0=None):
     m = slice(None) if mask is None else mask
     prob = Problem(image_lines(pb.lines_2d[m]), pb.lines_3d[m])
-    return refine(prob, pb.R, pb.t, pb.K if K0 is None else K0, estimate_focal=estimate_focal, max_iterations=100)
+    return refine(prob, pb.R, pb.t, pb.K if K0 is None else K0, estimate_focal=estimate_focal, max_iterations=100,
+                  tol=1e-15)
 
 
 def _fmt_row(name, ours, ml, extra=""):

@@ -113,7 +113,7 @@ def _apply(R, t, K, delta, estimate_focal):
 
 
 def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estimate_focal: bool = False,
-           max_iterations: int = 50, tol: float = 1e-8) -> RefineResult:
+           max_iterations: int = 50, tol: float = 1e-5) -> RefineResult:
     """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start)."""
     lam = 1e-6
     r, JT = prob.linearize(R, t, K, estimate_focal)
@@ -127,14 +127,20 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         diag = np.maximum(H[idx, idx], 1e-12)
         improved = False
         for _ in range(12):
-            A = H.copy()
-            A[idx, idx] += lam * diag
+            gauss_newton = lam <= 1e-6  # negligible damping: solve H δ = −g as it is
+            if gauss_newton:
+                A = H
+            else:
+                A = H.copy()
+                A[idx, idx] += lam * diag
             try:
                 delta = np.linalg.solve(A, -grad)
             except np.linalg.LinAlgError:
-                lam *= 10.0
+                lam = max(lam, 1e-6) * 10.0
                 continue
-            pred = -float(grad @ delta) - 0.5 * float(delta @ (H @ delta))  # model decrease
+            # the model's decrease: −gᵀδ − ½ δᵀHδ, which is −½ gᵀδ for the undamped step
+            gd = float(grad @ delta)
+            pred = -0.5 * gd if gauss_newton else -gd - 0.5 * float(delta @ (H @ delta))
             if 0.0 <= pred <= tol * cost and lam < 1e-3:
                 # converged: the remaining decrease is negligible; take the (tiny) step and stop
                 R, t, K = _apply(R, t, K, delta, estimate_focal)
@@ -160,11 +166,6 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
     return RefineResult(R, t, K, it, cost, prob.m, H)
 
 
-_SKEW_E = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
-                    [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
-                    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])  # [e_k]×
-
-
 def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool) -> dict:
     """1-σ of the centre (m), of ω, φ, κ (deg) and of f (px) from H⁻¹ · SSR / (m − p).
 
@@ -185,15 +186,26 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
     # propagate to (C, ω, φ, κ) for left increments R ← exp([δ]×) R, t ← t + δt:
     # C = −Rᵀt gives dC/dδ = −Rᵀ[t]×, dC/dt = −Rᵀ; R_cw = Rᵀ gives dR_cw = −R_cw [δ]×, and the angles
     # ω = atan2(R21, R22), φ = −asin(R20), κ = atan2(R10, R00) of R_cw are differentiated analytically
-    D = np.zeros((6, 6))
-    tx = np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
-    D[:3, :3] = -R.T @ tx
-    D[:3, 3:] = -R.T
-    Rc = R.T
-    dR = -np.einsum("il,klj->kij", Rc, _SKEW_E)          # dR_cw / dδ_k, (3, 3, 3)
-    D[3, :3] = (Rc[2, 2] * dR[:, 2, 1] - Rc[2, 1] * dR[:, 2, 2]) / (Rc[2, 1] ** 2 + Rc[2, 2] ** 2 + 1e-300)
-    D[4, :3] = -dR[:, 2, 0] / max(np.hypot(Rc[2, 1], Rc[2, 2]), 1e-12)
-    D[5, :3] = (Rc[0, 0] * dR[:, 1, 0] - Rc[1, 0] * dR[:, 0, 0]) / (Rc[0, 0] ** 2 + Rc[1, 0] ** 2 + 1e-300)
+    # (dR_cw/dδ_k)[i, j] = −(e_j × R_cw[i])_k, so each needed entry's gradient over k is one cross product
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R.T.tolist()       # R_cw rows
+    t0, t1, t2 = (float(v) for v in t)
+    d21 = (-a22, 0.0, a20)          # −(e1 × R_cw[2])
+    d22 = (a21, -a20, 0.0)          # −(e2 × R_cw[2])
+    d20 = (0.0, a22, -a21)          # −(e0 × R_cw[2])
+    d10 = (0.0, a12, -a11)          # −(e0 × R_cw[1])
+    d00 = (0.0, a02, -a01)          # −(e0 × R_cw[0])
+    wo = a21 * a21 + a22 * a22 + 1e-300
+    wk = a00 * a00 + a10 * a10 + 1e-300
+    cphi = max(wo ** 0.5, 1e-12)
+    D = np.array([
+        # dC/dδ = −Rᵀ[t]× (row i: t × R_cw[i]), dC/dt = −Rᵀ
+        [t1 * a02 - t2 * a01, t2 * a00 - t0 * a02, t0 * a01 - t1 * a00, -a00, -a01, -a02],
+        [t1 * a12 - t2 * a11, t2 * a10 - t0 * a12, t0 * a11 - t1 * a10, -a10, -a11, -a12],
+        [t1 * a22 - t2 * a21, t2 * a20 - t0 * a22, t0 * a21 - t1 * a20, -a20, -a21, -a22],
+        [(a22 * d21[k] - a21 * d22[k]) / wo for k in range(3)] + [0.0, 0.0, 0.0],
+        [-d20[k] / cphi for k in range(3)] + [0.0, 0.0, 0.0],
+        [(a00 * d10[k] - a10 * d00[k]) / wk for k in range(3)] + [0.0, 0.0, 0.0],
+    ])
     sd = np.sqrt(np.maximum(((D @ cov[:6, :6]) * D).sum(axis=1), 0.0))  # diag(D Σ Dᵀ)
     return {"position_m": sd[:3], "angles_deg": np.degrees(sd[3:]),
             "focal_px": float(np.sqrt(max(cov[6, 6], 0.0))) if estimate_focal else None}

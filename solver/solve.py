@@ -47,7 +47,7 @@ class _Data:
         d = l3[:, 1] - l3[:, 0]
         self.dirs = d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
         self.K_inv = np.array([[1.0 / K.fx, 0.0, -K.cx / K.fx], [0.0, 1.0 / K.fy, -K.cy / K.fy], [0.0, 0.0, 1.0]])
-        self.pnormals = point_normals(p2, self.K_inv)
+        self.pnormals = point_normals(p2, self.K_inv) if self.m else np.zeros((0, 3))
         X = np.concatenate([l3.reshape(-1, 3), p3]) if self.m else l3.reshape(-1, 3)
         Xc = X - X.sum(axis=0) / len(X)
         ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max

@@ -50,7 +50,8 @@ def test_std_propagation_matches_finite_differences():
     rng = np.random.default_rng(3)
     for _ in range(20):
         R, t = random_rotation(rng), rng.normal(size=3) * 5
-        H = np.diag(rng.uniform(1.0, 5.0, 6))
+        A = rng.normal(size=(6, 6))
+        H = A @ A.T + np.eye(6)  # full covariance: couples rotation and translation
         std = pose_std(R, t, H, ssr=10.0, m=16, estimate_focal=False)
         cov = 10.0 / 10 * np.linalg.inv(H)
         D = np.zeros((6, 6))
