@@ -211,6 +211,20 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     check_degenerate(l3, p3, D.lines_px, D.dirs, D.dir_gram, D.dir_eig)
     rng = _LazyRng(opts.seed)
 
+    if initial is not None:
+        # a start close to the answer (e.g. the previous solve while the user edits lines): refine it first; if
+        # every pair then fits, no global start is needed
+        best, iters0 = _refine_starts(D, [(initial[0], initial[1], K, "initial")], estimate_focal, opts,
+                                      max_iterations=8)
+        if best is not None and _fits_all(D, best, thr):
+            if not best[6]:
+                best, it2 = _refine_starts(D, [best[1:4] + ("initial",)], estimate_focal, opts)
+                iters0 += it2
+            _, R, t, Kf, lab, H, _ = best
+            return _result(D, R, t, Kf, H, np.ones(D.n, dtype=bool), np.ones(D.m, dtype=bool), iters0,
+                           "initial+lm", estimate_focal)
+    else:
+        iters0 = 0
     starts = _linear_starts(D, K, estimate_focal)
     if initial is not None:
         starts.append((initial[0], initial[1], K, "initial"))
@@ -219,6 +233,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         starts += _p3l_starts(D, K, rng)
     # with robust=True a start spoiled by wrong pairs must not cost a full LM: cap the first pass
     best, iters = _refine_starts(D, starts, estimate_focal, opts, max_iterations=8 if robust else None)
+    iters += iters0
     label = "" if best is None else best[4]
     fits = best is not None and _fits_all(D, best, thr)
     if fits and not best[6]:  # it fits but stopped at the cap: finish the refinement

@@ -39,3 +39,12 @@ def test_default_method_ignores_a_bad_initial():
     C0 = -pb.R.T @ pb.t + np.array([-11.9117, 5.2837, 2.6052])
     res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=(Rcw.T, -Rcw.T @ C0))
     assert rotation_angle_deg(res.rotation, pb.R) < 1.0
+
+
+def test_a_good_initial_is_used_directly_and_gives_the_same_answer():
+    pb = random_problem(np.random.default_rng(3), 12, 1.0, "general")
+    ref = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+    near = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=(ref.rotation, ref.translation + 0.05))
+    assert near.method == "initial+lm"
+    assert rotation_angle_deg(near.rotation, ref.rotation) < 1e-4
+    assert np.allclose(near.camera_center, ref.camera_center, atol=1e-4)
