@@ -2,7 +2,8 @@
 """The "LinePose" sidebar tab, in the Image Editor and in the 3D Viewport (the same panels in both).
 
 Photo (selector, image, intrinsics) · Lines (line tool, snapping, 2D / 3D line lists) · Pairs (UIList with
-residual and inlier mark, pair / reorder / disable / remove) · Solve (live mode, result with σ) · Camera
+residual and inlier mark, pair / reorder / disable / remove) · Point Pairs (under Pairs: photo point ↔ world
+point, enable, residual, inlier mark, add from vertex / remove) · Solve (live mode, result with σ) · Camera
 (create / update, look through) · Texture (only if the texture operators are registered) · Import / Export.
 Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in the tooltip.
 """
@@ -10,7 +11,7 @@ Buttons whose operator cannot run are drawn disabled; Blender shows the operator
 import bpy
 
 from .operators.draw import STATE
-from .overlay.common import pair_maps
+from .overlay.common import pair_maps, point_label
 from .properties import LinePoseError, active_photo, photo_intrinsics
 
 
@@ -64,6 +65,22 @@ class LINEPOSE_UL_pairs(bpy.types.UIList):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
         row.label(text=f"{index + 1}.  {item.line_2d_uid} ↔ {item.line_3d_uid}")
+        if data.solved and item.enabled:
+            mark = 'CHECKMARK' if item.inlier else 'ERROR'
+            row.label(text=f"{item.residual_px:.2f} px", icon=mark)
+        elif not item.enabled:
+            row.label(text="off")
+        else:
+            row.label(text="")
+
+
+class LINEPOSE_UL_points(bpy.types.UIList):
+    """P<n>, enabled, photo point (px) ↔ source, residual after the last solve (✓ inlier, ⚠ outlier)."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        row.label(text=f"{point_label(index)}  {item.p2d[0]:.0f}, {item.p2d[1]:.0f} px ↔ {item.source or 'point'}")
         if data.solved and item.enabled:
             mark = 'CHECKMARK' if item.inlier else 'ERROR'
             row.label(text=f"{item.residual_px:.2f} px", icon=mark)
@@ -161,6 +178,24 @@ def draw_pairs(layout, context, photo):
     col.operator("linepose.move_pair", text="", icon='TRIA_DOWN').direction = 'DOWN'
 
 
+def draw_points(layout, context, photo):
+    layout.operator("linepose.add_point_pair", icon='VERTEXSEL')
+    if context.area.type == 'IMAGE_EDITOR':
+        layout.label(text="Line tool: Ctrl+click = point at the selected vertex", icon='INFO')
+    n_on = sum(1 for p in photo.points if p.enabled)
+    layout.label(text=f"Point pairs: {len(photo.points)} ({n_on} enabled)")
+    row = layout.row()
+    row.template_list("LINEPOSE_UL_points", "", photo, "points", photo, "active_point_index", rows=3)
+    col = row.column(align=True)
+    col.operator("linepose.remove_point_pair", text="", icon='REMOVE')
+    i = photo.active_point_index
+    if 0 <= i < len(photo.points):
+        pt = photo.points[i]
+        box = layout.column(align=True)
+        box.prop(pt, "p2d", text="Photo (px)")
+        box.prop(pt, "p3d", text="World")
+
+
 def draw_solve(layout, context, photo):
     settings = context.scene.linepose
     row = layout.row(align=True)
@@ -173,7 +208,7 @@ def draw_solve(layout, context, photo):
         layout.label(text="Not solved yet")
         return
     box = layout.box()
-    n_on = sum(1 for p in photo.pairs if p.enabled)
+    n_on = sum(1 for p in photo.pairs if p.enabled) + sum(1 for p in photo.points if p.enabled)
     box.label(text=f"RMS {photo.rms_px:.3f} px · {photo.n_inliers}/{n_on} inliers", icon='CHECKMARK')
     box.label(text=f"{photo.method} · {photo.iterations} iterations")
     sp = photo.std_position
@@ -225,6 +260,7 @@ _SECTIONS = (
     ("lines", "Lines", draw_lines, False, None),
     ("lines_3d", "3D Lines", draw_lines_3d, True, "lines"),
     ("pairs", "Pairs", draw_pairs, False, None),
+    ("points", "Point Pairs", draw_points, False, "pairs"),
     ("solve", "Solve", draw_solve, False, None),
     ("camera", "Camera & Texture", draw_camera, False, None),
     ("io", "Import / Export", draw_io, True, None),
@@ -250,4 +286,5 @@ def _make_panels():
     return tuple(classes)
 
 
-CLASSES = (LINEPOSE_UL_photos, LINEPOSE_UL_lines_2d, LINEPOSE_UL_lines_3d, LINEPOSE_UL_pairs) + _make_panels()
+CLASSES = (LINEPOSE_UL_photos, LINEPOSE_UL_lines_2d, LINEPOSE_UL_lines_3d, LINEPOSE_UL_pairs,
+           LINEPOSE_UL_points) + _make_panels()

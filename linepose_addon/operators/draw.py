@@ -282,7 +282,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             return {'RUNNING_MODAL'}
         pt = photo.points[i]
         select_point(photo, pt.uid)
-        msg = f"point pair P{pt.uid} at ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ {pt.source} vertex"
+        msg = f"point pair P{i + 1} at ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ {pt.source} vertex"
         STATE["last_snap"] = msg
         self.report({'INFO'}, msg)
         context.workspace.status_text_set(STATUS)
@@ -483,7 +483,8 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         if event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
             self._mode = None
             if self._moved:
-                STATE["last_snap"] = f"point pair P{pt.uid} moved to ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px"
+                STATE["last_snap"] = (f"point pair P{point_index(photo, pt.uid) + 1} moved to "
+                                      f"({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px")
                 if scene.linepose.live_solve and pt.enabled:
                     err = live_solve(scene, photo)
                     if err:

@@ -54,7 +54,7 @@ class LINEPOSE_OT_add_point_pair(bpy.types.Operator):
             return report_error(self, exc)
         pt = photo.points[i]
         x, y, z = pt.p3d
-        self.report({'INFO'}, f"Point pair P{pt.uid}: ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ "
+        self.report({'INFO'}, f"Point pair P{i + 1}: ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ "
                               f"({x:.3f}, {y:.3f}, {z:.3f}) m ({len(photo.points)} point pairs)")
         return {'FINISHED'}
 

@@ -17,6 +17,31 @@ def pair_color(index):
     return PALETTE[index % len(PALETTE)]
 
 
+def point_color(index):
+    """Colour of point pair number ``index + 1`` (on the photo and in the 3D Viewport)."""
+    return PALETTE[index % len(PALETTE)]
+
+
+def point_label(index):
+    """The name shown for point pair ``index``: "P1", "P2", ..."""
+    return f"P{index + 1}"
+
+
+def circle_segments(x, y, r, n=16):
+    """A circle of radius ``r`` around (x, y) as ``n`` segments."""
+    import math
+
+    pts = [(x + r * math.cos(2 * math.pi * k / n), y + r * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    return [(pts[k], pts[(k + 1) % n]) for k in range(n)]
+
+
+def cross_segments(x, y, r, diagonal=False):
+    """A '+' (or an 'x' when ``diagonal``) of half size ``r`` at (x, y) as two segments."""
+    if diagonal:
+        return [((x - r, y - r), (x + r, y + r)), ((x - r, y + r), (x + r, y - r))]
+    return [((x - r, y), (x + r, y)), ((x, y - r), (x, y + r))]
+
+
 def pair_maps(photo):
     """({line_2d_uid: pair index}, {line_3d_uid: pair index}); the pair number shown is index + 1.
 

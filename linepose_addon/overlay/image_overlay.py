@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Image Editor overlay (POST_PIXEL): the photo's 2D lines, their pair numbers, and after a solve the paired 3D
-lines projected through the solved camera with each pair's residual (outliers red).
+lines projected through the solved camera with each pair's residual (outliers red). Point pairs: a circle with a
+cross and "P<n>" at the photo point; after a solve an 'x' at the reprojected world point (reprojection colour,
+outliers red), joined to the photo point, with its residual.
 
 Drawn only when the editor shows the active photo's image. Shaders: 'POLYLINE_UNIFORM_COLOR' (lines, widths) and
 text with blf — both exist in Blender 4.2 and 5.x.
@@ -106,6 +108,61 @@ def reprojections(photo):
     return out
 
 
+def point_reprojections(photo):
+    """[(point index, (2,) px, residual, inlier, enabled)] of the world points (in front of the camera) after a
+    solve."""
+    if not photo.solved or photo.image is None or photo.solved_fx <= 0 or not photo.points:
+        return []
+    R = np.array(photo.rotation, dtype=float).reshape(3, 3)
+    t = np.array(photo.translation, dtype=float)
+    K = solved_intrinsics(photo)
+    X = np.array([tuple(pt.p3d) for pt in photo.points], dtype=float).reshape(-1, 3)
+    z = (X @ R.T + t)[:, 2]
+    uv = project_points(R, t, K, X)
+    out = []
+    for i, pt in enumerate(photo.points):
+        if z[i] > 1e-3 and np.all(np.isfinite(uv[i])):
+            out.append((i, uv[i], pt.residual_px, pt.inlier, pt.enabled))
+    return out
+
+
+def _add_points(photo, region, size, ui, add, texts):
+    """The point pairs' markers (and reprojections after a solve) into the overlay's layers / texts."""
+    from ..operators.draw import STATE
+
+    to_reg = common.image_to_region
+    marks = {}
+    for i, uv, res, inlier, enabled in point_reprojections(photo):
+        q = to_reg(region, size, *uv)
+        a = to_reg(region, size, *photo.points[i].p2d)
+        col = common.REPROJECTED if inlier else common.OUTLIER
+        alpha = 0.95 if enabled else 0.4
+        add(0, col, 1.0 * ui, alpha, (a, q))
+        for seg in common.cross_segments(q[0], q[1], 5.0 * ui, diagonal=True):
+            add(1, (0, 0, 0), 4.0 * ui, 0.7, seg)
+            add(4, col, 2.0 * ui, alpha, seg)
+        marks[i] = q
+        texts.append((q[0] + 7 * ui, q[1] - 14 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col,
+                      int(11 * ui)))
+    active_i = photo.active_point_index
+    for i, pt in enumerate(photo.points):
+        x, y = to_reg(region, size, *pt.p2d)
+        col = common.point_color(i)
+        alpha = 1.0 if pt.enabled else 0.45
+        ring = common.circle_segments(x, y, 6.0 * ui)
+        for seg in ring:
+            add(1, (0, 0, 0), 4.5 * ui, 0.7, seg)
+            add(3, col, 2.0 * ui, alpha, seg)
+        for seg in common.cross_segments(x, y, 3.5 * ui):
+            add(3, col, 1.5 * ui, alpha, seg)
+        hover = STATE["running"] and STATE["hover_point"] == pt.uid
+        if pt.select or i == active_i or hover:
+            hi = (1, 1, 0.2) if (pt.select or hover) else common.ACTIVE
+            for seg in common.circle_segments(x, y, 9.5 * ui):
+                add(5, hi, 1.5 * ui, 0.9, seg)
+        texts.append((x + 9 * ui, y + 5 * ui, common.point_label(i), col, int(14 * ui)))
+
+
 def draw_image_overlay():
     import time
 
@@ -173,6 +230,7 @@ def _draw(context):
             ln = max(1e-6, (dx * dx + dy * dy) ** 0.5)
             nx, ny = -dy / ln, dx / ln
             texts.append((mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui)))
+    _add_points(photo, region, size, ui, add, texts)
     for (_layer, color, width, alpha), segs in sorted(layers.items(), key=lambda kv: kv[0][0]):
         draw_segments(segs, color, width, alpha)
     for t in texts:
@@ -189,6 +247,7 @@ def _draw(context):
              (1, 1, 1), int(12 * ui))
     if photo.solved:
         text(10 * ui, 30 * ui,
-             f"RMS {photo.rms_px:.2f} px · {photo.n_inliers}/{sum(p.enabled for p in photo.pairs)} inliers",
+             f"RMS {photo.rms_px:.2f} px · {photo.n_inliers}/"
+             f"{sum(p.enabled for p in photo.pairs) + sum(p.enabled for p in photo.points)} inliers",
              (1, 1, 1), int(13 * ui))
     gpu.state.blend_set('NONE')
