@@ -78,12 +78,11 @@ class _Data:
         pm = slice(None) if point_mask is None else point_mask
         return Problem(self.lines_px[lm], self.l3[lm], self.p2[pm], self.p3[pm], self.K)
 
-    def constraints(self, line_mask=None, point_mask=None, normals=None, pnormals=None):
+    def constraints(self, line_mask=None, point_mask=None):
+        """Incidence constraints (normals (C, 3), world points (C, 3)) of the (masked) pairs."""
         lm = slice(None) if line_mask is None else line_mask
         pm = slice(None) if point_mask is None else point_mask
-        nr = self.normals if normals is None else normals
-        pn = self.pnormals if pnormals is None else pnormals
-        return stack_constraints(nr[lm], self.l3[lm], pn[pm], self.p3[pm])
+        return stack_constraints(self.normals[lm], self.l3[lm], self.pnormals[pm], self.p3[pm])
 
 
 class _LazyRng:
@@ -105,12 +104,9 @@ def _in_front(R, t, X) -> bool:
 def _linear_starts(D: _Data, K: Intrinsics, estimate_focal: bool, line_mask=None, point_mask=None):
     """Linear starts (R, t, K) from all (masked) pairs: DLT and/or homography, by planarity."""
     starts = []
-    if estimate_focal:
-        nr = plane_normals(D.lines_px, K)
-        pn = point_normals(D.p2, np.linalg.inv(K.K))
-        n_rows, X_rows = D.constraints(line_mask, point_mask, nr, pn)
-    else:
-        n_rows, X_rows = D.constraints(line_mask, point_mask)
+    # with estimate_focal the normals are those of the starting focal length; the linear solve then finds the
+    # factor g between it and the true one (f = g · K.fx)
+    n_rows, X_rows = D.constraints(line_mask, point_mask)
     planar = D.planarity < 1e-6
     near_planar = D.planarity < 0.15
     if near_planar:
