@@ -352,8 +352,8 @@ def _set_point(pt, p2d: list[float], p3d: list[float]) -> None:
 
 
 def point_values(pt) -> tuple[np.ndarray, np.ndarray]:
-    """(p2d (2,), p3d (3,)) of a point pair in double precision: the values it was set from while the stored
-    single-precision ``p2d`` / ``p3d`` still round to them, else the stored values (it was edited since)."""
+    """(p2d (2,), p3d (3,)) of a point pair in double precision: for each of the two, the value it was set from
+    while the stored single-precision ``p2d`` / ``p3d`` still rounds to it, else the stored value (edited since)."""
     a = np.array(pt.p2d, dtype=float)
     b = np.array(pt.p3d, dtype=float)
     try:
@@ -362,9 +362,10 @@ def point_values(pt) -> tuple[np.ndarray, np.ndarray]:
         return a, b
     if ex.shape != (5,):
         return a, b
-    stored = np.concatenate([a, b]).astype(np.float32)
-    if np.array_equal(ex.astype(np.float32), stored):
-        return ex[:2].copy(), ex[2:].copy()
+    if np.array_equal(ex[:2].astype(np.float32), a.astype(np.float32)):   # each part on its own: moving the
+        a = ex[:2].copy()                                                    # photo point keeps the world one
+    if np.array_equal(ex[2:].astype(np.float32), b.astype(np.float32)):
+        b = ex[2:].copy()
     return a, b
 
 
