@@ -143,6 +143,8 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
     min_pairs = 6 if estimate_focal else 4
     best, total_it = None, 0
     for _, R, t, Kb, inl in cands:
+        if best is not None and inl.sum() < best[2].sum():
+            continue  # fewer inliers than the refined best: refining it cannot win
         out = _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs)
         if out is None:
             continue

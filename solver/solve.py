@@ -228,7 +228,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         # 3–5 lines, no linear start, or directions in one plane (the DLT is then poorly conditioned)
         starts += _p3l_starts(D, K, rng)
     # with robust=True a start spoiled by wrong pairs must not cost a full LM: cap the first pass
-    best, iters = _refine_starts(D, starts, estimate_focal, opts, max_iterations=8 if robust else None)
+    best, iters = _refine_starts(D, starts, estimate_focal, opts, max_iterations=5 if robust else None)
     iters += iters0
     label = "" if best is None else best[4]
     fits = best is not None and _fits_all(D, best, thr)
