@@ -20,10 +20,14 @@ import time
 
 import numpy as np
 
-from . import solve_pose
+from . import SolveOptions, solve_pose
 from .geometry import camera_center, image_lines, opk_from_rotation, rotation_angle_deg, rotation_from_opk
 from .refine import Problem, refine
 from .synthetic import random_problem
+
+#: the seed method is "converged" when its Gauss-Newton step max |Δ| < 1e-6 (m / rad); at the default 1e-10 it
+#: never stops before the paper's 20,000 iterations (F = cos θ − 1 has zero slope at its optimum)
+SEED_OPTS = SolveOptions(seed_tolerance=1e-6)
 
 TABLE2 = [  # the paper's Table 2: initial error (position m, ω φ κ degrees) added to the truth
     ("Test 1", (-11.9117, 5.2837, 2.6052), (-100.48, -182.46, 93.94)),
@@ -136,6 +140,8 @@ def focal_rows(scenes: int, rng, out):
 
 def table2_rows(scenes: int, seed_scenes: int, rng, out):
     out(f"\n## The seed paper's Table 2 starts (n = 12, σ 1 px); default: {scenes} scenes, seed: {seed_scenes} scenes")
+    out("   seed: Gauss-Newton until max|Δ| < 1e-6 or 20,000 iterations ('conv.' = stopped before the cap); "
+        "speed-up = median seed time / median default time")
     out(f"{'start':<8} {'default succ.':>13} {'default ms':>10} {'seed succ.':>10} {'seed iters':>10} "
         f"{'seed conv.':>10} {'seed s':>8} {'seed rot°':>9} {'seed pos m':>10} {'speed-up':>9}")
     rows = []
@@ -153,7 +159,7 @@ def table2_rows(scenes: int, seed_scenes: int, rng, out):
             okd += rotation_angle_deg(res.rotation, pb.R) < 1.0
             if k < seed_scenes:
                 t0 = time.perf_counter()
-                rs_ = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=init, method="seed")
+                rs_ = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, initial=init, method="seed", options=SEED_OPTS)
                 ts.append(time.perf_counter() - t0)
                 a, c = _errors(rs_.rotation, rs_.translation, pb)
                 oks += a < 1.0
