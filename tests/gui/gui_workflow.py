@@ -126,9 +126,11 @@ def step_add_photo():
         res = bpy.ops.linepose.add_photo(filepath=os.path.join(SAMPLE, "photo.jpg"))
     log(f"add_photo {res}")
     p = photo()
-    p.focal_unit = 'MM'
-    p.focal_mm = 30.0
-    p.sensor_width_mm = 36.0
+    # the sample camera's true intrinsics (the pairs file's fx, centred principal point): an honest fit
+    with open(os.path.join(SAMPLE, "photo_pairs.json")) as fh:
+        K = json.load(fh)["intrinsics"]
+    p.focal_unit = 'PX'
+    p.focal_px = float(K["fx"])
     img_area.spaces.active.image = p.image
     with override(img_area):
         bpy.ops.image.view_all(fit_view=True)
