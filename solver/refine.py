@@ -149,12 +149,17 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
             if K2.fx <= 0:
                 lam *= 10.0
                 continue
-            r2 = prob.residuals(R2, t2, K2)
+            # an undamped step is usually accepted: linearise at the trial point at once (its residuals are
+            # part of that), so that an accepted step costs one evaluation instead of two
+            if gauss_newton:
+                r2, JT2 = prob.linearize(R2, t2, K2, estimate_focal)
+            else:
+                r2, JT2 = prob.residuals(R2, t2, K2), None
             c2 = 0.5 * float(r2 @ r2)
             if np.isfinite(c2) and c2 <= cost:
                 improved = True
                 break
-            lam *= 10.0
+            lam = max(lam, 1e-6) * 10.0
         if not improved:
             break
         rel = (cost - c2) / max(cost, 1e-300)
@@ -162,7 +167,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         lam = max(lam * 0.1, 1e-12)
         if rel < tol * 1e-3 or float(np.abs(delta).max()) < 1e-14 or cost < 1e-24:
             break
-        r, JT = prob.linearize(R, t, K, estimate_focal)
+        r, JT = (r2, JT2) if JT2 is not None else prob.linearize(R, t, K, estimate_focal)
     return RefineResult(R, t, K, it, cost, prob.m, H)
 
 
