@@ -75,12 +75,13 @@ class LINEPOSE_UL_pairs(bpy.types.UIList):
 
 
 class LINEPOSE_UL_points(bpy.types.UIList):
-    """P<n>, enabled, photo point (px) ↔ source, residual after the last solve (✓ inlier, ⚠ outlier)."""
+    """Enabled, P<n> ↔ source, residual after the last solve (✓ inlier, ⚠ outlier); the active one's photo and
+    world coordinates are shown (and editable) under the list."""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
-        row.label(text=f"{point_label(index)}  {item.p2d[0]:.0f}, {item.p2d[1]:.0f} px ↔ {item.source or 'point'}")
+        row.label(text=f"{point_label(index)} ↔ {item.source or 'point'}")
         if data.solved and item.enabled:
             mark = 'CHECKMARK' if item.inlier else 'ERROR'
             row.label(text=f"{item.residual_px:.2f} px", icon=mark)

@@ -17,9 +17,17 @@ def pair_color(index):
     return PALETTE[index % len(PALETTE)]
 
 
+#: point pair colours: none of them near REPROJECTED (cyan) or OUTLIER (red), so a point and its reprojection
+#: never look alike
+POINT_PALETTE = (
+    (1.00, 0.85, 0.20), (0.55, 0.90, 0.25), (0.95, 0.35, 0.75), (0.95, 0.55, 0.10),
+    (0.65, 0.50, 1.00), (0.85, 1.00, 0.45), (0.95, 0.65, 1.00), (0.80, 0.65, 0.40),
+)
+
+
 def point_color(index):
     """Colour of point pair number ``index + 1`` (on the photo and in the 3D Viewport)."""
-    return PALETTE[index % len(PALETTE)]
+    return POINT_PALETTE[index % len(POINT_PALETTE)]
 
 
 def point_label(index):

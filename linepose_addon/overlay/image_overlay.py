@@ -138,11 +138,11 @@ def _add_points(photo, region, size, ui, add, texts):
         col = common.REPROJECTED if inlier else common.OUTLIER
         alpha = 0.95 if enabled else 0.4
         add(0, col, 1.0 * ui, alpha, (a, q))
-        for seg in common.cross_segments(q[0], q[1], 5.0 * ui, diagonal=True):
+        for seg in common.cross_segments(q[0], q[1], 6.0 * ui, diagonal=True):
             add(1, (0, 0, 0), 4.0 * ui, 0.7, seg)
             add(4, col, 2.0 * ui, alpha, seg)
         marks[i] = q
-        texts.append((q[0] + 7 * ui, q[1] - 14 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col,
+        texts.append((q[0] + 8 * ui, q[1] - 18 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col,
                       int(11 * ui)))
     active_i = photo.active_point_index
     for i, pt in enumerate(photo.points):
