@@ -18,7 +18,8 @@ def report_error(op, exc) -> set:
 
 
 def has_enabled_pairs(photo) -> bool:
-    return any(p.enabled for p in photo.pairs)
+    """Any enabled line pair or point pair (both count for the solver)."""
+    return any(p.enabled for p in photo.pairs) or any(p.enabled for p in photo.points)
 
 
 def poll_photo(cls, context, *, need_image=True, require=None):

@@ -32,7 +32,7 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
             return report_error(self, exc)
         if self.update_camera:
             headless.create_or_update_camera(scene, photo)
-        n = len(res.inliers)
+        n = len(res.inliers) + len(res.point_inliers)   # photo.n_inliers counts lines + points
         focal = f", f {res.intrinsics.fx:.1f} px" if photo.estimate_focal else ""
         self.report({'INFO'}, f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}")
         return {'FINISHED'}

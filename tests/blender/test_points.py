@@ -112,6 +112,21 @@ def test_solve_with_three_lines_and_two_points_matches_truth(linepose, scene):
     assert photo.points[1].inlier and photo.n_inliers == 4
 
 
+def test_solve_and_export_from_point_pairs_only(linepose, scene, tmp_path):
+    prob = _problem(linepose, 4, 3, 8)
+    photo = _photo(scene)
+    for a, b in zip(prob.points_2d, prob.points_3d):
+        _headless().add_point_pair(photo, a.tolist(), b.tolist())
+    assert bpy.ops.linepose.solve() == {'FINISHED'}     # no line pairs: 8 point pairs are enough
+    C = -np.array(photo.rotation).reshape(3, 3).T @ np.array(photo.translation)
+    assert np.allclose(C, -prob.R.T @ prob.t, atol=1e-3)
+    assert photo.n_inliers == 8
+    out = str(tmp_path / "pts.json")
+    assert bpy.ops.linepose.export_pairs(filepath=out) == {'FINISHED'}
+    d = load_json(out)
+    assert d["pairs"] == [] and len(d["points"]) == 8
+
+
 def test_point_from_the_selected_vertex_in_world_coordinates(linepose, scene):
     photo = _photo(scene)
     me = bpy.data.meshes.new("m")
