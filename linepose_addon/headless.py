@@ -302,11 +302,17 @@ def pair_lines(photo, uid_2d: int, uid_3d: int) -> int:
 
 def unpair(photo, index: int | None = None) -> None:
     """Remove a pair (default: the active one); the lines stay."""
-    i = photo.active_pair_index if index is None else index
-    if not 0 <= i < len(photo.pairs):
-        raise LinePoseError(f"No pair at index {i} ({len(photo.pairs)} pairs)")
-    photo.pairs.remove(i)
-    photo.active_pair_index = min(max(i, 0), max(len(photo.pairs) - 1, 0))
+    _remove_at(photo, "pairs", "active_pair_index", "pair", index)
+
+
+def _remove_at(photo, collection: str, active: str, what: str, index: int | None) -> None:
+    """Remove item ``index`` (default: the active one) of ``photo.<collection>``; the next one becomes active."""
+    items = getattr(photo, collection)
+    i = getattr(photo, active) if index is None else index
+    if not 0 <= i < len(items):
+        raise LinePoseError(f"No {what} at index {i} ({len(items)} {what}s)")
+    items.remove(i)
+    setattr(photo, active, min(max(i, 0), max(len(items) - 1, 0)))
 
 
 def enabled_pairs(photo) -> tuple[list[int], np.ndarray, np.ndarray]:
@@ -439,11 +445,7 @@ def remove_point_pair(photo, index: int | None = None) -> None:
     """Remove a point pair (default: the active one)."""
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
-    i = photo.active_point_index if index is None else index
-    if not 0 <= i < len(photo.points):
-        raise LinePoseError(f"No point pair at index {i} ({len(photo.points)} point pairs)")
-    photo.points.remove(i)
-    photo.active_point_index = min(max(i, 0), max(len(photo.points) - 1, 0))
+    _remove_at(photo, "points", "active_point_index", "point pair", index)
 
 
 def enabled_points(photo) -> tuple[list[int], np.ndarray, np.ndarray]:

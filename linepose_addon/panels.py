@@ -58,6 +58,16 @@ class LINEPOSE_UL_lines_3d(bpy.types.UIList):
         _draw_line_row(layout, data, item, 3)
 
 
+def _draw_result(row, photo, item):
+    """The end of a pair / point pair row: residual with ✓ (inlier) or ⚠ (outlier) after a solve, or "off"."""
+    if photo.solved and item.enabled:
+        row.label(text=f"{item.residual_px:.2f} px", icon='CHECKMARK' if item.inlier else 'ERROR')
+    elif not item.enabled:
+        row.label(text="off")
+    else:
+        row.label(text="")
+
+
 class LINEPOSE_UL_pairs(bpy.types.UIList):
     """Pair number. 2D line uid ↔ 3D line uid, enabled, residual after the last solve (✓ inlier, ⚠ outlier)."""
 
@@ -65,13 +75,7 @@ class LINEPOSE_UL_pairs(bpy.types.UIList):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
         row.label(text=f"{index + 1}.  {item.line_2d_uid} ↔ {item.line_3d_uid}")
-        if data.solved and item.enabled:
-            mark = 'CHECKMARK' if item.inlier else 'ERROR'
-            row.label(text=f"{item.residual_px:.2f} px", icon=mark)
-        elif not item.enabled:
-            row.label(text="off")
-        else:
-            row.label(text="")
+        _draw_result(row, data, item)
 
 
 class LINEPOSE_UL_points(bpy.types.UIList):
@@ -82,13 +86,7 @@ class LINEPOSE_UL_points(bpy.types.UIList):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
         row.label(text=f"{point_label(index)} ↔ {item.source or 'point'}")
-        if data.solved and item.enabled:
-            mark = 'CHECKMARK' if item.inlier else 'ERROR'
-            row.label(text=f"{item.residual_px:.2f} px", icon=mark)
-        elif not item.enabled:
-            row.label(text="off")
-        else:
-            row.label(text="")
+        _draw_result(row, data, item)
 
 
 class _LinePosePanel:

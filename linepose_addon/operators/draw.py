@@ -85,38 +85,42 @@ def hit_test_point(photo, region, size, mx, my):
     return best
 
 
-def point_index(photo, uid):
-    for i, pt in enumerate(photo.points):
-        if pt.uid == uid:
+def _uid_index(items, uid):
+    for i, item in enumerate(items):
+        if item.uid == uid:
             return i
     return -1
+
+
+def point_index(photo, uid):
+    return _uid_index(photo.points, uid)
+
+
+def line_index(photo, uid):
+    return _uid_index(photo.lines_2d, uid)
+
+
+def _select_only(photo, kind, uid):
+    """Select only the item ``uid`` of ``photo.<kind>`` ("lines_2d" / "points") and make it the active one;
+    everything in the other collection is deselected (uid None: deselect all)."""
+    items, active, other = (photo.lines_2d, "active_line_2d_index", photo.points) if kind == "lines_2d" else \
+        (photo.points, "active_point_index", photo.lines_2d)
+    for i, item in enumerate(items):
+        item.select = item.uid == uid
+        if item.uid == uid:
+            setattr(photo, active, i)
+    for item in other:
+        item.select = False
 
 
 def select_point(photo, uid):
     """Make the point pair ``uid`` the only selected item (lines deselected) and the active point pair."""
-    for i, pt in enumerate(photo.points):
-        pt.select = pt.uid == uid
-        if pt.uid == uid:
-            photo.active_point_index = i
-    for line in photo.lines_2d:
-        line.select = False
-
-
-def line_index(photo, uid):
-    for i, line in enumerate(photo.lines_2d):
-        if line.uid == uid:
-            return i
-    return -1
+    _select_only(photo, "points", uid)
 
 
 def select_line(photo, uid):
     """Make the line with ``uid`` the only selected and the active one (uid None: deselect all, points too)."""
-    for i, line in enumerate(photo.lines_2d):
-        line.select = line.uid == uid
-        if line.uid == uid:
-            photo.active_line_2d_index = i
-    for pt in photo.points:
-        pt.select = False
+    _select_only(photo, "lines_2d", uid)
 
 
 def delete_line(photo, uid):
