@@ -233,6 +233,7 @@ class _State:
         self.selected = [o for o in vl.objects if o.select_get()]
         self.hide = (obj.hide_get(), obj.hide_render, obj.hide_viewport)
         self.active_uv = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
+        self.image_editors = _image_editor_images()
 
     def restore(self):
         scene, obj = self.scene, self.obj
@@ -254,6 +255,25 @@ class _State:
         obj.hide_render, obj.hide_viewport = self.hide[1], self.hide[2]
         if self.active_uv is not None and obj.data.uv_layers.get(self.active_uv) is not None:
             obj.data.uv_layers.active = obj.data.uv_layers[self.active_uv]
+        # Cycles' bake puts the baked image (here the temporary target, removed afterwards) into the Image
+        # Editor of its context, which then shows nothing: give every Image Editor back what it showed
+        for space, image in self.image_editors:
+            try:
+                if space.image != image:
+                    space.image = image
+            except ReferenceError:  # the editor was closed meanwhile
+                pass
+
+
+def _image_editor_images() -> list:
+    """(SpaceImageEditor, image it shows) for every Image Editor of every window (none in background mode)."""
+    wm = getattr(bpy.context, "window_manager", None)
+    shown = []
+    for win in (wm.windows if wm is not None else ()):
+        for area in win.screen.areas:
+            if area.type == 'IMAGE_EDITOR':
+                shown.append((area.spaces.active, area.spaces.active.image))
+    return shown
 
 
 def _save_png(name: str, codes: np.ndarray, path: str) -> bpy.types.Image:
