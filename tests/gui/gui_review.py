@@ -1,0 +1,553 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The sidebar buttons nobody clicked yet, in a real Blender window (run by ``../shared/tools/blender-gui run``).
+
+    blender-gui run tests/gui/gui_review.py -- ZIP OUTDIR
+
+On the shipped sample (examples/sample: the objects of building.blend, photo.jpg, photo_pairs.json imported
+through the Import Pairs operator) every step is a REAL mouse click on a sidebar button: Solve, Create / Update
+Camera, Look Through, Project Photo (then Material Preview), Bake Texture (512 px, through the file browser),
+Export Pairs, the enable checkbox of a pair (off, re-solve, on, re-solve), Draw Lines and a right-click to leave
+it; then bad input: Solve with 3 enabled pairs, Project Photo with an unsolved active photo, Import of a
+malformed JSON file. Each must show an ERROR report (read back from an Info editor) and change nothing.
+
+Button positions are not exposed to Python, so they are found the way a person's pointer would: the pointer
+hovers over points of the sidebar and Ctrl+C copies the Python command of the button under it
+(``bpy.ops.linepose.solve()``); Ctrl+Shift+C over a checkbox copies its data path (``...pairs[3].enabled``).
+Files chosen in the file browser are typed into its path fields through the browser's own parameters, then
+its confirm button is clicked. Screenshots go to OUTDIR; OUTDIR/review.json holds what the data looked like
+after each step; "GUI-REVIEW-DONE" is printed at the end.
+"""
+
+import json
+import os
+import re
+import sys
+import traceback
+
+import bpy
+import gui
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+
+argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+ZIP, OUT = argv[0], argv[1]
+SAMPLE = os.path.join(os.getcwd(), "examples", "sample")
+os.makedirs(OUT, exist_ok=True)
+R = {"steps": [], "errors": [], "reports": {}}
+MOD = "bl_ext.user_default.linepose.linepose_addon"
+
+
+def log(msg):
+    print("gui-review:", msg, flush=True)
+    R["steps"].append(msg)
+
+
+def shot(name):
+    path = os.path.join(OUT, f"{len(R['steps']):02d}_{name}.png")
+    gui.shot(path)
+    log(f"screenshot {os.path.basename(path)}")
+
+
+def settings():
+    return bpy.context.scene.linepose
+
+
+def photo():
+    return settings().photos[settings().active_photo_index]
+
+
+def win():
+    return bpy.context.window_manager.windows[0]
+
+
+area = guilib.area
+region = guilib.region
+override = guilib.override
+
+
+# --- reports (an Info editor at the bottom of the window) ---------------------------------------------------
+
+def reports():
+    """All reports so far, one per line (copied from the Info editor)."""
+    info = area('INFO')
+    wm = bpy.context.window_manager
+    wm.clipboard = ""
+    with override(info):
+        bpy.ops.info.select_all(action='SELECT')
+        bpy.ops.info.report_copy()
+        bpy.ops.info.select_all(action='DESELECT')
+    return wm.clipboard.splitlines()
+
+
+def new_reports(before):
+    return reports()[len(before):]
+
+
+# --- finding buttons with the pointer ------------------------------------------------------------------------
+
+def probe(x, y, keys="ctrl+c"):
+    """Hover at screen (x, y), press keys; returns the clipboard (the button's Python command / data path)."""
+    wm = bpy.context.window_manager
+    wm.clipboard = ""
+    gui._x("mousemove", int(x), int(y), "sleep", 0.12, "key", keys)
+    yield 0.4
+    return wm.clipboard
+
+
+def sidebar_x(a, frac):
+    ui = region(a, 'UI')
+    return ui.x + int(ui.width * frac)
+
+
+def scan(a, frac=0.35, step=12, keys="ctrl+c", pattern=r"bpy\.ops\.linepose\.(\w+)", y_range=None, dx=None):
+    """Screen positions of the buttons in area a's sidebar: {match: (x, y centre)} along one column (at frac of
+    the sidebar's width, or dx pixels from its left edge)."""
+    ui = region(a, 'UI')
+    x = sidebar_x(a, frac) if dx is None else ui.x + dx
+    top = win().height - (ui.y + ui.height)          # screen y of the region's top edge
+    lo, hi = y_range or (top + 8, top + ui.height - 8)
+    hits = {}
+    for y in range(int(lo), int(hi), step):
+        clip = yield from probe(x, y, keys)
+        m = re.search(pattern, clip or "")
+        if m:
+            hits.setdefault(m.group(1), []).append(y)
+    found = {k: (x, (min(v) + max(v)) // 2) for k, v in hits.items()}
+    log(f"scan {a.type} x={x}: {sorted(found.items(), key=lambda kv: kv[1][1])}")
+    return found
+
+
+def scroll(a, direction, pages=8):
+    """Scroll area a's sidebar to its end ('DOWN') or top ('UP') with View2D's page scroll (the scrolling is
+    not under test; real wheel events on the virtual screen scroll only a few pixels each)."""
+    op = bpy.ops.view2d.scroll_down if direction == 'DOWN' else bpy.ops.view2d.scroll_up
+    for _ in range(pages):
+        with override(a, 'UI'):
+            op(page=True)
+        yield 0.15
+    yield 0.5
+
+
+def scan_bottom(a):
+    """Scroll area a's sidebar to its end and find the buttons there (Solve, Camera & Texture, Import /
+    Export)."""
+    yield from scroll(a, 'DOWN')
+    return (yield from scan(a))
+
+
+def click(pos, button=1):
+    gui.click(int(pos[0]), int(pos[1]), button)
+    yield 0.8
+
+
+def press(pos, what, done):
+    """Click at pos until done() says the click had its effect (up to 3 clicks; retries are recorded: on the
+    virtual screen a click right after a burst of pointer probes is sometimes not taken)."""
+    for _attempt in range(3):
+        # like a hand: the pointer rests on the button a moment, the button is held ~0.1 s
+        gui._x("mousemove", int(pos[0]), int(pos[1]), "sleep", 0.35, "mousedown", 1, "sleep", 0.1, "mouseup", 1)
+        yield 1.0
+        for _ in range(5):
+            if done():
+                return
+            yield 0.3
+        R.setdefault("retries", []).append(what)
+        log(f"click on {what} had no effect; clicking again")
+        gui.move(int(pos[0]) - 40, int(pos[1]) + 40)
+        yield 0.6
+    raise RuntimeError(f"clicking {what} had no effect")
+
+
+def press_op(pos, name, before):
+    """Click an operator button; done when a report or the operator's log line arrived in the Info editor."""
+    yield from press(pos, name, lambda: len(reports()) > len(before))
+
+
+def need(found, name):
+    if name not in found:
+        raise RuntimeError(f"button linepose.{name} not found in the sidebar")
+    return found[name]
+
+
+# --- the file browser (shown full-window) ----------------------------------------------------------------------
+
+def file_browser():
+    for a in win().screen.areas:
+        if a.type == 'FILE_BROWSER':
+            return a
+    return None
+
+
+def choose_file(path, **op_props):
+    """In the open file browser: set the folder and file name (as if typed), the operator's options, then click
+    its confirm button (found with the pointer in the browser's execute bar)."""
+    for _ in range(10):
+        if file_browser() is not None:
+            break
+        yield 0.5
+    fb = file_browser()
+    if fb is None:
+        raise RuntimeError("the file browser did not open")
+    sp = fb.spaces.active
+    sp.params.directory = os.path.dirname(path).encode()
+    sp.params.filename = os.path.basename(path)
+    for k, v in op_props.items():
+        setattr(sp.active_operator, k, v)
+    yield 0.6
+    ex = region(fb, 'EXECUTE')
+    y = win().height - (ex.y + ex.height // 2)
+    for dx in range(20, 400, 15):
+        clip = yield from probe(ex.x + ex.width - dx, y)
+        if "file.execute" in (clip or ""):
+            yield from press((ex.x + ex.width - dx, y), "file browser confirm", lambda: file_browser() is None)
+            return
+    raise RuntimeError("no confirm button in the file browser")
+
+
+def wait_closed():
+    for _ in range(20):
+        if file_browser() is None:
+            return
+        yield 0.5
+    raise RuntimeError("the file browser stayed open")
+
+
+def file_op(pos, what, path):
+    """Click a button that opens the file browser, choose path there, confirm; returns the new reports."""
+    before = reports()
+    yield from press(pos, what, lambda: file_browser() is not None)
+    yield 1.0
+    yield from choose_file(path)
+    yield from wait_closed()
+    yield 1.0
+    return new_reports(before)
+
+
+# --- state snapshots ----------------------------------------------------------------------------------------
+
+def fingerprint(p=None):
+    p = p or photo()
+    cam = p.camera
+    return {
+        "n_lines_2d": len(p.lines_2d), "n_lines_3d": len(p.lines_3d), "n_pairs": len(p.pairs),
+        "enabled": [q.enabled for q in p.pairs], "solved": p.solved, "rms_px": round(p.rms_px, 6),
+        "n_inliers": p.n_inliers,
+        "camera": cam.name if cam else None,
+        "camera_matrix": [round(v, 6) for row in cam.matrix_world for v in row] if cam else None,
+        "lines_2d": [[round(c, 4) for c in (*ln.p1, *ln.p2)] for ln in p.lines_2d][:5],
+    }
+
+
+def materials(ob):
+    return [s.material.name if s.material else None for s in ob.material_slots]
+
+
+# --- the scenario -------------------------------------------------------------------------------------------
+
+def setup():
+    bpy.context.preferences.view.show_splash = False
+    bpy.context.preferences.view.filebrowser_display_type = 'SCREEN'
+    gui.key("Escape")
+    yield 1.0
+    res = bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
+    log(f"install {res}")
+    for ob in list(bpy.context.scene.objects):
+        if ob.type == 'MESH':
+            bpy.data.objects.remove(ob)
+    with bpy.data.libraries.load(os.path.join(SAMPLE, "building.blend")) as (src, dst):
+        dst.objects = [n for n in src.objects if n in ("Building", "GardenWall", "Ground")]
+    for ob in dst.objects:
+        bpy.context.scene.collection.objects.link(ob)
+    log(f"model: {sorted(o.name for o in bpy.context.scene.objects if o.type == 'MESH')}")
+    # layout: Image Editor | 3D Viewport, Info editor at the bottom (reports), no Properties / Outliner
+    for kind in ('PROPERTIES', 'OUTLINER', 'PROPERTIES'):
+        a = area(kind)
+        if a is not None:
+            with override(a):
+                bpy.ops.screen.area_close()
+            yield 0.7
+    area('DOPESHEET_EDITOR').type = 'INFO'
+    with override(area('VIEW_3D')):
+        bpy.ops.screen.area_split(direction='VERTICAL', factor=0.5)
+    yield 0.7
+    min((a for a in win().screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.x).type = 'IMAGE_EDITOR'
+    yield 0.7
+    for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
+        a.spaces.active.show_region_ui = True
+    yield 1.0
+    gui.key("Escape")
+    yield 0.5
+    img = area('IMAGE_EDITOR')
+    with override(img):
+        bpy.ops.linepose.add_photo(filepath=os.path.join(SAMPLE, "photo.jpg"))
+    with override(img, 'UI'):
+        res = bpy.ops.linepose.import_pairs(filepath=os.path.join(SAMPLE, "photo_pairs.json"))
+    log(f"import_pairs {res}: {len(photo().pairs)} pairs, focal {photo().focal_unit} {photo().focal_px:.2f}")
+    img.spaces.active.image = photo().image
+    with override(img):
+        bpy.ops.image.view_all(fit_view=True)
+    for a in (img, area('VIEW_3D')):
+        region(a, 'UI').active_panel_category = "LinePose"
+    b = bpy.data.objects["Building"]
+    for ob in bpy.context.scene.objects:
+        ob.select_set(ob == b)
+    bpy.context.view_layer.objects.active = b
+    R["materials_before"] = materials(b)
+    yield 1.5
+    shot("imported_pairs")
+
+
+def scenario():
+    yield from setup()
+    img, v3d = area('IMAGE_EDITOR'), area('VIEW_3D')
+    st = R.setdefault("state", {})
+
+    # Solve (the 3D Viewport's sidebar, scrolled to its end; the Image Editor's keeps its top part)
+    top = yield from scan(img)
+    R["buttons_image_top"] = top
+    low = yield from scan_bottom(v3d)
+    before = reports()
+    yield from press_op(need(low, "solve"), "solve", before)
+    yield 1.0
+    st["after_solve"] = fingerprint()
+    R["reports"]["solve"] = new_reports(before)
+    log(f"Solve clicked: {st['after_solve']['solved']} RMS {photo().rms_px:.3f} px {photo().n_inliers} inliers, "
+        f"reports {R['reports']['solve']}")
+    shot("solved")
+
+    # Camera & Texture (3D Viewport sidebar, scrolled down)
+    low = yield from scan_bottom(v3d)             # the solve added its result box: scan again
+    R["buttons_view3d_low"] = low
+    before = reports()
+    cam = photo().camera
+    if cam is not None:                     # Solve made the camera; move it so that Update visibly restores it
+        st["camera_before_update"] = [round(v, 6) for v in cam.location]
+        cam.location.x += 5.0
+    yield from press_op(need(low, "create_camera"), "create_camera", before)
+    st["camera_after_update"] = [round(v, 6) for v in photo().camera.location] if photo().camera else None
+    R["reports"]["create_camera"] = new_reports(before)
+    yield from press(need(low, "look_through"), "look_through",
+                     lambda: v3d.spaces.active.region_3d.view_perspective == 'CAMERA')
+    yield 0.5
+    r3d = v3d.spaces.active.region_3d
+    st["look_through"] = {"view_perspective": r3d.view_perspective,
+                          "scene_camera": bpy.context.scene.camera.name if bpy.context.scene.camera else None,
+                          "photo_camera": photo().camera.name if photo().camera else None,
+                          "resolution": [bpy.context.scene.render.resolution_x,
+                                         bpy.context.scene.render.resolution_y]}
+    log(f"look through: {st['look_through']}")
+    shot("look_through")
+
+    # Project Photo, seen in Material Preview through the camera and from the other side
+    before = reports()
+    yield from press_op(need(low, "project_photo"), "project_photo", before)
+    yield 1.0
+    b = bpy.data.objects["Building"]
+    st["materials_projected"] = materials(b)
+    st["projection_prop"] = b.get("linepose_original_materials") is not None or any(
+        k.startswith("linepose") for k in b.keys())
+    R["reports"]["project_photo"] = new_reports(before)
+    v3d.spaces.active.shading.type = 'MATERIAL'
+    v3d.spaces.active.show_region_ui = False
+    if r3d.view_perspective == 'CAMERA':
+        with override(v3d):
+            bpy.ops.view3d.view_center_camera()
+    yield 15.0                              # Material Preview compiles its shaders first (software GL)
+    shot("projected_material_preview")
+    from mathutils import Euler, Vector
+    r3d.view_perspective = 'PERSP'
+    r3d.view_rotation = Euler((1.25, 0.0, 0.75), 'XYZ').to_quaternion()
+    r3d.view_location = Vector((0.0, 0.0, 1.5))
+    r3d.view_distance = 17.0
+    yield 6.0
+    shot("projected_from_the_side")
+    v3d.spaces.active.show_region_ui = True
+    with override(v3d):
+        bpy.ops.view3d.view_camera()
+    yield 1.0
+
+    # Bake Texture, 512 px, through the file browser
+    bake_path = os.path.join(OUT, "baked_512.png")
+    if os.path.exists(bake_path):
+        os.remove(bake_path)
+    before = reports()
+    st["image_editor_before_bake"] = img.spaces.active.image.name if img.spaces.active.image else None
+    yield from press(need(low, "bake_texture"), "bake_texture", lambda: file_browser() is not None)
+    yield 1.0
+    shot("bake_file_browser")
+    yield from choose_file(bake_path, size=512, margin=8)
+    for _ in range(120):
+        if os.path.isfile(bake_path) and file_browser() is None:
+            break
+        yield 1.0
+    yield 1.0
+    R["reports"]["bake_texture"] = new_reports(before)
+    st["bake"] = {"path": bake_path, "exists": os.path.isfile(bake_path)}
+    if os.path.isfile(bake_path):
+        im = bpy.data.images.load(bake_path)
+        import numpy as np
+        px = np.empty(im.size[0] * im.size[1] * 4, dtype=np.float32)
+        im.pixels.foreach_get(px)
+        px = px.reshape(-1, 4)[:, :3]
+        fill = np.all(np.abs(px - 0.5) < 0.01, axis=1)      # the default fill colour (0.5, 0.5, 0.5)
+        black = np.all(px < 0.004, axis=1)                   # outside the UV islands
+        st["bake"].update({"size": list(im.size), "textured_fraction": float(np.mean(~fill & ~black)),
+                           "fill_fraction": float(fill.mean()), "std": float(px[~fill & ~black].std())})
+        bpy.data.images.remove(im)
+    st["image_editor_after_bake"] = img.spaces.active.image.name if img.spaces.active.image else None
+    log(f"bake: {st['bake']}, reports {R['reports']['bake_texture']}; Image Editor shows "
+        f"{st['image_editor_before_bake']} -> {st['image_editor_after_bake']}")
+    shot("baked")
+    img.spaces.active.image = photo().image
+
+    # Import / Export panel: open it (click its header, just below the Camera & Texture panel), Export Pairs
+    # the Import / Export panel is closed: scroll the 3D Viewport's sidebar to its end and click the panel's
+    # header, which is the last thing in it, just below the Texture box (Remove Projection)
+    low2 = {}
+    for attempt, dy in enumerate((44, 52, 36, 60, 68)):
+        low2 = yield from scan_bottom(v3d)
+        if "import_pairs" in low2:
+            break
+        if "remove_projection" not in low2:
+            continue
+        if attempt == 0:
+            shot("before_open_io")
+        yield from click((sidebar_x(v3d, 0.35), low2["remove_projection"][1] + dy))
+        yield 0.5
+    R["buttons_view3d_io"] = low2
+    io_row = need(low2, "import_pairs")
+    export_pos = (sidebar_x(v3d, 0.75), io_row[1])
+    exp_path = os.path.join(OUT, "exported_pairs.json")
+    if os.path.exists(exp_path):
+        os.remove(exp_path)
+    R["reports"]["export_pairs"] = yield from file_op(export_pos, "export_pairs", exp_path)
+    st["image_editor_after_export"] = img.spaces.active.image.name if img.spaces.active.image else None
+    st["export"] = {"exists": os.path.isfile(exp_path)}
+    if os.path.isfile(exp_path):
+        with open(exp_path) as fh:
+            d = json.load(fh)
+        st["export"].update({"n_pairs": len(d["pairs"]), "format": d.get("format"),
+                             "intrinsics": d.get("intrinsics")})
+    log(f"export: {st['export']}")
+
+    # bad input 1: Import a malformed JSON file -> ERROR report, nothing changed
+    bad = os.path.join(OUT, "malformed.json")
+    with open(bad, "w") as fh:
+        fh.write('{"format": "linepose-pairs/1", "image": {"width": 1280, "height": 960}, "pairs": [')
+    fp = fingerprint()
+    R["reports"]["import_malformed"] = yield from file_op(io_row, "import_pairs", bad)
+    st["import_malformed_unchanged"] = fingerprint() == fp
+    log(f"malformed import: reports {R['reports']['import_malformed']}, unchanged {st['import_malformed_unchanged']}")
+    shot("error_import_malformed")
+
+    # the pair checkbox (Image Editor sidebar, pairs list): off, re-solve, on, re-solve
+    yield from scroll(img, 'UP')
+    lo = top.get("pair", (0, win().height - region(img, 'UI').y - region(img, 'UI').height))[1] + 14
+    hi = lo + 240
+    boxes = yield from scan(img, dx=34, step=8, keys="ctrl+shift+c",
+                            pattern=r"pairs\[(\d+)\]\.enabled", y_range=(lo, hi))
+    if not boxes:
+        raise RuntimeError("no pair checkbox found in the pairs list")
+    k_str, pos = sorted(boxes.items(), key=lambda kv: kv[1][1])[0]
+    k = int(k_str)
+    p = photo()
+    st["checkbox"] = {"pair": k, "residual_before": p.pairs[k].residual_px, "inlier_before": p.pairs[k].inlier,
+                      "n_inliers_before": p.n_inliers}
+    yield from press(pos, "pair checkbox (off)", lambda: not photo().pairs[k].enabled)
+    st["checkbox"]["enabled_after_click"] = photo().pairs[k].enabled
+    before = reports()
+    yield from press_op(need(low2, "solve"), "solve (pair off)", before)
+    yield 1.0
+    p = photo()
+    st["checkbox"].update({"residual_off": p.pairs[k].residual_px, "inlier_off": p.pairs[k].inlier,
+                           "n_inliers_off": p.n_inliers, "n_enabled_off": sum(q.enabled for q in p.pairs),
+                           "report_off": new_reports(before)})
+    shot("pair_disabled_resolved")
+    yield from press(pos, "pair checkbox (on)", lambda: photo().pairs[k].enabled)
+    st["checkbox"]["enabled_after_second_click"] = photo().pairs[k].enabled
+    before = reports()
+    yield from press_op(need(low2, "solve"), "solve (pair on)", before)
+    yield 1.0
+    p = photo()
+    st["checkbox"].update({"residual_on": p.pairs[k].residual_px, "inlier_on": p.pairs[k].inlier,
+                           "n_inliers_on": p.n_inliers})
+    log(f"checkbox: {st['checkbox']}")
+
+    # bad input 2: Solve with only 3 enabled pairs -> ERROR report, the solution and camera unchanged
+    p = photo()
+    for i, q in enumerate(p.pairs):
+        q.enabled = i < 3
+    yield 0.5
+    fp = fingerprint()
+    before = reports()
+    yield from press_op(need(low2, "solve"), "solve (3 pairs)", before)
+    yield 1.0
+    R["reports"]["solve_3_pairs"] = new_reports(before)
+    st["solve_3_pairs_unchanged"] = fingerprint() == fp
+    log(f"solve with 3 pairs: {R['reports']['solve_3_pairs']}, unchanged {st['solve_3_pairs_unchanged']}")
+    shot("error_solve_3_pairs")
+    for q in p.pairs:
+        q.enabled = True
+    with override(img, 'UI'):
+        bpy.ops.linepose.solve()
+
+    # the line tool: Draw Lines button, then a right-click in the photo leaves it
+    draw = __import__(MOD + ".operators.draw", fromlist=["STATE"])
+    yield from press(need(top, "draw_lines"), "draw_lines", lambda: draw.STATE["running"])
+    yield 0.5
+    st["tool_running_after_click"] = draw.STATE["running"]
+    reg = region(img)
+    shot("draw_tool_running")
+    sx, sy = gui.to_screen(reg, reg.width * 0.3, reg.height * 0.15)
+    gui._x("mousemove", int(sx), int(sy), "sleep", 0.2, "click", 3)
+    yield 1.0
+    st["tool_running_after_right_click"] = draw.STATE["running"]
+    st["lines_after_right_click"] = len(photo().lines_2d)
+    log(f"draw tool: running {st['tool_running_after_click']} -> after right-click "
+        f"{st['tool_running_after_right_click']}")
+
+    # bad input 3: Project Photo while the active photo was never solved -> ERROR, materials unchanged
+    with override(img):
+        bpy.ops.linepose.add_photo(filepath=os.path.join(SAMPLE, "photo2.jpg"))
+    st["second_photo"] = {"name": photo().name, "solved": photo().solved, "camera": bool(photo().camera)}
+    b = bpy.data.objects["Building"]
+    for ob in bpy.context.scene.objects:
+        ob.select_set(ob == b)
+    bpy.context.view_layer.objects.active = b
+    mats = materials(b)
+    yield 1.0
+    low3 = yield from scan_bottom(v3d)
+    before = reports()
+    yield from press_op(need(low3, "project_photo"), "project_photo (unsolved)", before)
+    yield 1.0
+    R["reports"]["project_unsolved"] = new_reports(before)
+    st["project_unsolved_unchanged"] = materials(b) == mats
+    log(f"project unsolved: {R['reports']['project_unsolved']}, unchanged {st['project_unsolved_unchanged']}")
+    shot("error_project_unsolved")
+    R["all_reports"] = reports()
+
+
+def finish():
+    R["state"] = R.get("state", {})
+    with open(os.path.join(OUT, "review.json"), "w") as fh:
+        json.dump(R, fh, indent=1, default=str)
+    print("GUI-REVIEW-DONE", flush=True)
+    gui.quit()
+
+
+def run(gen):
+    try:
+        delay = next(gen)
+    except StopIteration:
+        finish()
+        return
+    except Exception:
+        R["errors"].append(traceback.format_exc())
+        traceback.print_exc()
+        finish()
+        return
+    gui.later(lambda: run(gen), delay)
+
+
+gui.later(lambda: run(scenario()), 3.0)
