@@ -454,24 +454,21 @@ def scenario():
     p = photo()
     st["checkbox"] = {"pair": k, "residual_before": p.pairs[k].residual_px, "inlier_before": p.pairs[k].inlier,
                       "n_inliers_before": p.n_inliers}
-    yield from press(pos, "pair checkbox (off)", lambda: not photo().pairs[k].enabled)
-    st["checkbox"]["enabled_after_click"] = photo().pairs[k].enabled
-    before = reports()
-    yield from press_op(need(low2, "solve"), "solve (pair off)", before)
-    yield 1.0
-    p = photo()
-    st["checkbox"].update({"residual_off": p.pairs[k].residual_px, "inlier_off": p.pairs[k].inlier,
-                           "n_inliers_off": p.n_inliers, "n_enabled_off": sum(q.enabled for q in p.pairs),
-                           "report_off": new_reports(before)})
+
+    def toggle_and_solve(tag, want):
+        """Click the checkbox (pair k enabled == want afterwards), click Solve; pair k and the result."""
+        yield from press(pos, f"pair checkbox ({tag})", lambda: photo().pairs[k].enabled == want)
+        before = reports()
+        yield from press_op(need(low2, "solve"), f"solve (pair {tag})", before)
+        yield 1.0
+        p = photo()
+        return {"enabled": p.pairs[k].enabled, "residual": p.pairs[k].residual_px, "inlier": p.pairs[k].inlier,
+                "n_inliers": p.n_inliers, "n_enabled": sum(q.enabled for q in p.pairs),
+                "report": new_reports(before)}
+
+    st["checkbox"]["off"] = yield from toggle_and_solve("off", False)
     shot("pair_disabled_resolved")
-    yield from press(pos, "pair checkbox (on)", lambda: photo().pairs[k].enabled)
-    st["checkbox"]["enabled_after_second_click"] = photo().pairs[k].enabled
-    before = reports()
-    yield from press_op(need(low2, "solve"), "solve (pair on)", before)
-    yield 1.0
-    p = photo()
-    st["checkbox"].update({"residual_on": p.pairs[k].residual_px, "inlier_on": p.pairs[k].inlier,
-                           "n_inliers_on": p.n_inliers})
+    st["checkbox"]["on"] = yield from toggle_and_solve("on", True)
     log(f"checkbox: {st['checkbox']}")
 
     # bad input 2: Solve with only 3 enabled pairs -> ERROR report, the solution and camera unchanged

@@ -110,11 +110,13 @@ def test_review_buttons_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     assert e["intrinsics"]["fx"] == pytest.approx(967.74, abs=0.01)
     # the pair checkbox: off -> the re-solve leaves it out (no residual, not an inlier); on -> back in
     c = st["checkbox"]
-    assert c["enabled_after_click"] is False and c["enabled_after_second_click"] is True
+    off, on = c["off"], c["on"]
+    assert off["enabled"] is False and on["enabled"] is True
     assert c["residual_before"] > 0 and c["inlier_before"] is True
-    assert c["n_enabled_off"] == 64 and c["n_inliers_off"] == 64
-    assert c["residual_off"] == 0.0 and c["inlier_off"] is False
-    assert c["residual_on"] == pytest.approx(c["residual_before"], abs=1e-3) and c["inlier_on"] is True
+    assert off["n_enabled"] == 64 and off["n_inliers"] == 64 and "64/64 inliers" in " ".join(off["report"])
+    assert off["residual"] == 0.0 and off["inlier"] is False
+    assert on["residual"] == pytest.approx(c["residual_before"], abs=1e-3) and on["inlier"] is True
+    assert on["n_enabled"] == 65 and on["n_inliers"] == 65
     # right-click leaves the line tool without adding a line
     assert st["tool_running_after_click"] is True and st["tool_running_after_right_click"] is False
     assert st["lines_after_right_click"] == 65
