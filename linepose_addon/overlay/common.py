@@ -12,6 +12,16 @@ OUTLIER = (1.00, 0.15, 0.15)
 ACTIVE = (1.00, 1.00, 1.00)
 
 
+def result_style(residual, inlier, enabled):
+    """(colour, label) of a reprojected pair after a solve: residual in the reprojection colour, outliers red, a
+    disabled pair (it took no part in the solve) "off" in the reprojection colour, never "outlier"."""
+    if not enabled:
+        return REPROJECTED, "off"
+    if inlier:
+        return REPROJECTED, f"{residual:.2f} px"
+    return OUTLIER, f"{residual:.2f} px outlier"
+
+
 def pair_color(index):
     """Colour of pair number ``index + 1``."""
     return PALETTE[index % len(PALETTE)]

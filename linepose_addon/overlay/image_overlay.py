@@ -135,15 +135,14 @@ def _add_points(photo, region, size, ui, add, texts):
     for i, uv, res, inlier, enabled in point_reprojections(photo):
         q = to_reg(region, size, *uv)
         a = to_reg(region, size, *photo.points[i].p2d)
-        col = common.REPROJECTED if inlier else common.OUTLIER
+        col, label = common.result_style(res, inlier, enabled)
         alpha = 0.95 if enabled else 0.4
         add(0, col, 1.0 * ui, alpha, (a, q))
         for seg in common.cross_segments(q[0], q[1], 6.0 * ui, diagonal=True):
             add(1, (0, 0, 0), 4.0 * ui, 0.7, seg)
             add(4, col, 2.0 * ui, alpha, seg)
         marks[i] = q
-        texts.append((q[0] + 8 * ui, q[1] - 18 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col,
-                      int(11 * ui)))
+        texts.append((q[0] + 8 * ui, q[1] - 18 * ui, label, col, int(11 * ui)))
     active_i = photo.active_point_index
     for i, pt in enumerate(photo.points):
         x, y = to_reg(region, size, *pt.p2d)
@@ -203,10 +202,10 @@ def _draw(context):
     for _i, uv, res, inlier, enabled in reprojections(photo):
         a = to_reg(region, size, *uv[0])
         b = to_reg(region, size, *uv[1])
-        col = common.REPROJECTED if inlier else common.OUTLIER
+        col, label = common.result_style(res, inlier, enabled)  # a disabled pair: dimmed and "off"
         add(0, col, 1.5 * ui, 0.95 if enabled else 0.4, (a, b))
         mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
-        texts.append((mx + 6 * ui, my - 16 * ui, f"{res:.2f} px" + ("" if inlier else " outlier"), col, int(11 * ui)))
+        texts.append((mx + 6 * ui, my - 16 * ui, label, col, int(11 * ui)))
 
     active_i = photo.active_line_2d_index
     handles, handles_sel = [], []

@@ -313,3 +313,11 @@ def test_timing_probe_and_load_post_reset(linepose, scene, mods):
     bpy.ops.wm.read_homefile(use_empty=True)  # load_post resets the tool state and the probe
     assert draw.STATE["running"] is False
     assert timing.summary() == {}
+
+
+def test_disabled_pair_is_drawn_off_not_as_an_outlier(mods):
+    common = mods["overlay.common"]
+    col, label = common.result_style(0.0, False, False)   # what solve_photo stores for a disabled pair
+    assert label == "off" and col == common.REPROJECTED
+    assert common.result_style(1.234, True, True) == (common.REPROJECTED, "1.23 px")
+    assert common.result_style(48.8, False, True) == (common.OUTLIER, "48.80 px outlier")
