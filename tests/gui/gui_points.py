@@ -37,15 +37,7 @@ with open(os.path.join(SAMPLE, "truth.json")) as _fh:
     TRUTH = json.load(_fh)["cameras"]["photo"]
 
 
-def log(msg):
-    print("gui-points:", msg, flush=True)
-    RESULT["steps"].append(msg)
-
-
-def shot(name):
-    path = os.path.join(OUT, f"{len(RESULT['steps']):02d}_{name}.png")
-    gui.shot(path)
-    log(f"screenshot {os.path.basename(path)}")
+log, shot = guilib.recorder("gui-points", OUT, RESULT["steps"])
 
 
 def photo():
@@ -77,15 +69,7 @@ def ctrl_click(x, y):
 
 def step_install():
     bpy.context.preferences.view.show_splash = False
-    res = bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
-    log(f"install {res}")
-    for ob in list(bpy.context.scene.objects):
-        if ob.type == 'MESH':
-            bpy.data.objects.remove(ob)
-    with bpy.data.libraries.load(os.path.join(SAMPLE, "building.blend")) as (src, dst):
-        dst.objects = [n for n in src.objects if n in ("Building", "GardenWall", "Ground")]
-    for ob in dst.objects:
-        bpy.context.scene.collection.objects.link(ob)
+    guilib.install_and_load_sample(ZIP, SAMPLE, log)
     gui.key("Escape")
 
 

@@ -38,15 +38,7 @@ R = {"steps": [], "errors": [], "reports": {}}
 MOD = "bl_ext.user_default.linepose.linepose_addon"
 
 
-def log(msg):
-    print("gui-review:", msg, flush=True)
-    R["steps"].append(msg)
-
-
-def shot(name):
-    path = os.path.join(OUT, f"{len(R['steps']):02d}_{name}.png")
-    gui.shot(path)
-    log(f"screenshot {os.path.basename(path)}")
+log, shot = guilib.recorder("gui-review", OUT, R["steps"])
 
 
 def settings():
@@ -250,15 +242,7 @@ def setup():
     bpy.context.preferences.view.filebrowser_display_type = 'SCREEN'
     gui.key("Escape")
     yield 1.0
-    res = bpy.ops.extensions.package_install_files(filepath=ZIP, repo="user_default", enable_on_install=True)
-    log(f"install {res}")
-    for ob in list(bpy.context.scene.objects):
-        if ob.type == 'MESH':
-            bpy.data.objects.remove(ob)
-    with bpy.data.libraries.load(os.path.join(SAMPLE, "building.blend")) as (src, dst):
-        dst.objects = [n for n in src.objects if n in ("Building", "GardenWall", "Ground")]
-    for ob in dst.objects:
-        bpy.context.scene.collection.objects.link(ob)
+    guilib.install_and_load_sample(ZIP, SAMPLE, log)
     log(f"model: {sorted(o.name for o in bpy.context.scene.objects if o.type == 'MESH')}")
     # layout: Image Editor | 3D Viewport, Info editor at the bottom (reports), no Properties / Outliner
     for kind in ('PROPERTIES', 'OUTLINER', 'PROPERTIES'):
