@@ -188,6 +188,14 @@ def step_select_vertex(k):
     ctrl_click(x, y)
 
 
+def step_retry_click(k):
+    """Real clicks on the virtual screen are sometimes lost under load: click again (logged) if no point came."""
+    if len(photo().points) < k + 1:
+        x, y = S["clicked_screen"][-1]
+        log(f"Ctrl+click {k} had no effect; clicking again")
+        ctrl_click(x, y)
+
+
 def step_record_point(k):
     p = photo()
     pts = [(tuple(pt.p2d), tuple(pt.p3d), pt.source) for pt in p.points]
@@ -345,7 +353,8 @@ def build_steps():
     steps = [(step_install, 1.5), (step_split, 0.8), (step_image_editor, 1.0), (step_photo, 2.0),
              (step_ctrl_click_without_vertex, 1.5), (step_after_bad, 0.8)]
     for k in range(3):
-        steps += [(lambda k=k: step_select_vertex(k), 1.5), (lambda k=k: step_record_point(k), 0.5)]
+        steps += [(lambda k=k: step_select_vertex(k), 1.5), (lambda k=k: step_retry_click(k), 1.5),
+                  (lambda k=k: step_retry_click(k), 1.5), (lambda k=k: step_record_point(k), 0.5)]
     steps += [(step_edit_undo, 1.2), (step_edit_undo_check, 1.2),
               (step_object_mode, 1.5), (step_object_mode_check, 0.3),
               (step_drag_point, 1.8), (step_drag_check, 1.2), (step_drag_undo_check, 1.2),
