@@ -8,7 +8,7 @@
   snapping; otherwise the status bar says what to do and nothing changes); dragging a point's marker moves it,
   a click on it selects it;
 - X / Delete deletes the selected line (and the pairs that use it) or point pair; Ctrl+Z / Ctrl+Shift+Z undo /
-  redo;
+  redo (Blender's undo in Object Mode; the tool's own history while a mesh is in Edit Mode, see ``snapshot``);
 - wheel, middle mouse, Ctrl/Shift + wheel, trackpad, the sidebar and other areas keep working (events pass through);
 - Esc or right-click leaves the tool.
 
@@ -41,6 +41,47 @@ STATE = {"running": False, "hover_uid": None, "hover_end": None, "hover_point": 
 
 
 # --- coordinates ------------------------------------------------------------------------------------------------
+
+# -- the tool's own undo history, for Edit Mode -------------------------------------------------------------
+# While a mesh is in Edit Mode, Blender's Ctrl+Z restores only the mesh, never scene properties, so line and point
+# edits made then could not be undone. The tool therefore keeps the states after each of its own edits and,
+# in Edit Mode with the mouse over the photo, Ctrl+Z / Ctrl+Shift+Z step through them (in Object Mode Blender's
+# global undo is used as usual).
+
+_SNAP_COLLECTIONS = ("lines_2d", "pairs", "points")
+_SNAP_INDICES = ("active_line_2d_index", "active_pair_index", "active_point_index")
+
+
+def _item_state(item):
+    out = []
+    for prop in item.bl_rna.properties:
+        key = prop.identifier
+        if key in ("rna_type",) or prop.is_readonly:
+            continue
+        value = getattr(item, key)
+        out.append((key, tuple(value) if getattr(prop, "is_array", False) else value))
+    return tuple(out)
+
+
+def snapshot(photo):
+    """The photo's 2D lines, pairs and point pairs (every property) and active indices, as plain values."""
+    return (tuple(tuple(_item_state(it) for it in getattr(photo, c)) for c in _SNAP_COLLECTIONS),
+            tuple(getattr(photo, k) for k in _SNAP_INDICES))
+
+
+def restore(photo, snap):
+    """Put the photo's 2D lines, pairs and point pairs back to a :func:`snapshot`."""
+    items, indices = snap
+    for name, states in zip(_SNAP_COLLECTIONS, items):
+        coll = getattr(photo, name)
+        coll.clear()
+        for state in states:
+            it = coll.add()
+            for key, value in state:
+                setattr(it, key, value)
+    for key, value in zip(_SNAP_INDICES, indices):
+        setattr(photo, key, value)
+
 
 def _dist_point_segment(p, a, b):
     ax, ay = a
@@ -235,12 +276,38 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         self._orig = None
         self._region_ptr = 0
         STATE.update(running=True, hover_uid=None, hover_end=None, hover_point=None, last_snap="")
+        self._hist, self._hist_i = [snapshot(photo)], 0
         context.workspace.status_text_set(STATUS)
         context.window_manager.modal_handler_add(self)
         _redraw(context)
         return {'RUNNING_MODAL'}
 
     # -- helpers
+    def _changed(self, photo, message):
+        """After an edit: Blender's undo step, and the tool's own history (used in Edit Mode)."""
+        bpy.ops.ed.undo_push(message=message)
+        del self._hist[self._hist_i + 1:]
+        self._hist.append(snapshot(photo))
+        self._hist_i = len(self._hist) - 1
+
+    def _edit_mode_undo(self, context, photo, redo):
+        """Ctrl+Z / Ctrl+Shift+Z in Edit Mode: step through the tool's own history of this photo."""
+        if snapshot(photo) != self._hist[self._hist_i]:
+            # changed from elsewhere (panel, another operator): the history starts again from here
+            self._hist, self._hist_i = [snapshot(photo)], 0
+        target = self._hist_i + (1 if redo else -1)
+        if not 0 <= target < len(self._hist):
+            msg = "Nothing to redo in the line tool" if redo else "Nothing to undo in the line tool"
+            self.report({'INFO'}, msg)
+            return {'RUNNING_MODAL'}
+        self._hist_i = target
+        restore(photo, self._hist[target])
+        msg = ("Redo" if redo else "Undo") + " (line tool, Edit Mode)"
+        STATE["last_snap"] = msg
+        self.report({'INFO'}, msg)
+        _redraw(context)
+        return {'RUNNING_MODAL'}
+
     def _finish(self, context):
         STATE.update(running=False, hover_uid=None, hover_end=None, hover_point=None)
         context.workspace.status_text_set(None)
@@ -294,7 +361,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             err = live_solve(context.scene, photo)
             if err:
                 STATE["last_snap"] = err
-        bpy.ops.ed.undo_push(message="LinePose: add point pair")
+        self._changed(photo, "LinePose: add point pair")
         _redraw(context)
         return {'RUNNING_MODAL'}
 
@@ -327,6 +394,10 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
                 STATE.update(hover_uid=uid, hover_end=end, hover_point=pu)
                 area.tag_redraw()
             return {'PASS_THROUGH'}
+
+        if (event.type == 'Z' and event.value == 'PRESS' and event.ctrl and not event.alt
+                and context.mode.startswith('EDIT')):
+            return self._edit_mode_undo(context, photo, redo=event.shift)
 
         if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and event.ctrl and not (event.alt or event.shift):
             return self._add_point(context, photo, region, size, mx, my)
@@ -370,7 +441,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
             parts += [f"{n_pairs} pair(s)"] if n_pairs else []
             msg = "Deleted " + " and ".join(parts)
             self.report({'INFO'}, msg)
-            bpy.ops.ed.undo_push(message="LinePose: delete")
+            self._changed(photo, "LinePose: delete")
             _redraw(context)
             return {'RUNNING_MODAL'}
 
@@ -453,7 +524,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
                 err = live_solve(scene, photo)
                 if err:
                     STATE["last_snap"] = err
-            bpy.ops.ed.undo_push(message="LinePose: draw line" if mode == 'NEW' else "LinePose: move line end")
+            self._changed(photo, "LinePose: draw line" if mode == 'NEW' else "LinePose: move line end")
             _redraw(context)
             return {'RUNNING_MODAL'}
 
@@ -493,7 +564,7 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
                     err = live_solve(scene, photo)
                     if err:
                         STATE["last_snap"] = err
-                bpy.ops.ed.undo_push(message="LinePose: move point")
+                self._changed(photo, "LinePose: move point")
             _redraw(context)
             return {'RUNNING_MODAL'}
         if event.type in {'WHEELUPMOUSE', 'WHEELDOWNMOUSE', 'MIDDLEMOUSE', 'TRACKPADPAN', 'TRACKPADZOOM'}:

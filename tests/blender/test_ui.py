@@ -321,3 +321,28 @@ def test_disabled_pair_is_drawn_off_not_as_an_outlier(mods):
     assert label == "off" and col == common.REPROJECTED
     assert common.result_style(1.234, True, True) == (common.REPROJECTED, "1.23 px")
     assert common.result_style(48.8, False, True) == (common.OUTLIER, "48.80 px outlier")
+
+
+def test_tool_history_snapshot_restores_lines_pairs_and_points(scene, mods, sample_photo):
+    """The line tool's own undo history (used in Edit Mode, where Blender's undo restores only the mesh)."""
+    draw = mods["operators.draw"]
+    headless = mods["headless"]
+    photo = sample_photo
+    headless.add_point_pair(photo, (100.25, 200.5), (1.0, 2.0, 3.0), source="test")
+    before = draw.snapshot(photo)
+    n_lines, n_pairs, n_points = len(photo.lines_2d), len(photo.pairs), len(photo.points)
+    p1 = tuple(photo.lines_2d[3].p1)
+    # edits: delete a line (and its pair), move another, remove the point, change the active pair
+    draw.delete_line(photo, photo.lines_2d[0].uid)
+    photo.lines_2d[3].p1 = (5.0, 6.0)
+    photo.points.remove(0)
+    photo.active_pair_index = 7
+    after = draw.snapshot(photo)
+    assert after != before
+    draw.restore(photo, before)
+    assert draw.snapshot(photo) == before
+    assert (len(photo.lines_2d), len(photo.pairs), len(photo.points)) == (n_lines, n_pairs, n_points)
+    assert tuple(photo.lines_2d[3].p1) == p1
+    assert photo.points[0].source == "test" and tuple(photo.points[0].p3d) == (1.0, 2.0, 3.0)
+    draw.restore(photo, after)  # redo
+    assert draw.snapshot(photo) == after

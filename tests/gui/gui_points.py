@@ -9,7 +9,7 @@ Installs the extension zip, appends the sample model, adds the sample photo with
 - Ctrl+click on the photo with NO vertex selected: nothing is added, the status bar says what to do;
 - for three Building corners: select the vertex, REAL Ctrl+click on the photo where the corner shows (its
   projection through the sample's true camera, examples/sample/truth.json, ~1 px off like a person's click);
-- Ctrl+Z in Edit Mode after the third point (what happens is recorded);
+- Ctrl+Z in Edit Mode after the third point (the tool's own history undoes it), then Ctrl+Shift+Z;
 - back in Object Mode: drag the third point's marker 30 px, Ctrl+Z, click it, X, Ctrl+Z;
 - solve (lines + points) and take screenshots of the photo points with their reprojections and of the 3D view.
 

@@ -53,8 +53,10 @@ def test_point_pairs_in_real_window(tmp_path):
         assert source == "Building"
         assert np.allclose(p3d, world, atol=1e-5)
         assert np.linalg.norm(np.subtract(p2d, true_px)) < 4.0     # the click, within a screen pixel or so
-    # Ctrl+Z in Edit Mode keeps the points (Blender's Edit Mode undo restores the mesh only)
-    assert st["n_after_edit_undo"] == st["n_before_edit_undo"] == 3
+    # Ctrl+Z in Edit Mode over the photo undoes the last point through the tool's own history (Blender's Edit Mode
+    # undo restores only the mesh), and Ctrl+Shift+Z redoes it
+    assert st["n_before_edit_undo"] == 3 and st["n_after_edit_undo"] == 2
+    assert st["n_after_edit_redo"] == 3
     assert st["mode_after_tab"] == "OBJECT" and st["n_after_tab"] == 3
     # drag, undo, click + X, undo (Object Mode)
     assert np.linalg.norm(np.subtract(st["drag_after"], st["drag_before"])) > 20.0
