@@ -19,12 +19,6 @@ def det3(M: np.ndarray) -> float:
                  + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    """(3,) -> (3, 3) cross-product matrix [v]×."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (..., 3) arrays (np.cross without its axis handling overhead)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
@@ -152,13 +146,6 @@ def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:
     """
     n = lines_px @ K.K
     return n / np.linalg.norm(n, axis=1, keepdims=True)
-
-
-def line_residuals(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.ndarray,
-                   lines_3d: np.ndarray) -> np.ndarray:
-    """Signed endpoint-to-line distances (N, 2), px, of the projected 3D endpoints (N, 2, 3) to lines (N, 3)."""
-    uv = project_points(R, t, K, lines_3d.reshape(-1, 3)).reshape(-1, 2, 2)
-    return uv[..., 0] * lines_px[:, None, 0] + uv[..., 1] * lines_px[:, None, 1] + lines_px[:, None, 2]
 
 
 def pair_rms(d: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import depths, project_points
 from .minimal import p3l
 from .refine import refine
 from .types import Intrinsics
@@ -45,9 +46,7 @@ def score_hypotheses(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.n
 def _point_inliers(R, t, K, p2, p3, thr):
     if not len(p3):
         return np.zeros(0, dtype=bool)
-    Xc = p3 @ R.T + t
-    uv = np.stack([K.fx * Xc[:, 0] / Xc[:, 2] + K.cx, K.fy * Xc[:, 1] / Xc[:, 2] + K.cy], axis=1)
-    return (np.linalg.norm(uv - p2, axis=1) <= thr) & (Xc[:, 2] > 0)
+    return (np.linalg.norm(project_points(R, t, K, p3) - p2, axis=1) <= thr) & (depths(R, t, p3) > 0)
 
 
 def _samples(rng, n, k, B):

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import _rx, _ry, _rz, cross, image_lines, line_residuals, opk_from_rotation, pair_rms, rotation_from_opk
+from .geometry import _rx, _ry, _rz, cross, image_lines, opk_from_rotation, pair_rms, rotation_from_opk
 from .refine import Problem, pose_std
 from .types import Intrinsics, InvalidInputError, PoseResult, SolveOptions, TooFewPairsError
 
@@ -92,10 +92,9 @@ def solve_seed(l2: np.ndarray, l3: np.ndarray, K: Intrinsics, initial, opts: Sol
     Rcw = rotation_from_opk(*x[3:])
     R = Rcw.T
     t = -R @ x[:3]
-    lines_px = image_lines(l2)
-    d = line_residuals(R, t, K, lines_px, l3)
-    prob = Problem(lines_px, l3)
-    r, JT = prob.linearize(R, t, K, False)
+    prob = Problem(image_lines(l2), l3)
+    r, JT = prob.linearize(R, t, K, False)  # r: the endpoint-to-line distances, (2N,)
+    d = r.reshape(n, 2)
     std = pose_std(R, t, JT @ JT.T, float(r @ r), len(r), False)
     return PoseResult(rotation=R, translation=t, camera_center=x[:3].copy(), intrinsics=K,
                       residuals_px=pair_rms(d), inliers=np.ones(n, dtype=bool),

@@ -160,6 +160,13 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
     return best, total_it
 
 
+def _converge(D: _Data, best, estimate_focal, opts: SolveOptions):
+    """``best`` of a capped first pass refined to convergence when it stopped at its cap: (best, iterations)."""
+    if best[6]:
+        return best, 0
+    return _refine_starts(D, [(best[1], best[2], best[3], best[4])], estimate_focal, opts)
+
+
 def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool = True,
                estimate_focal: bool = False, method: str = "auto", threshold_px: float | None = None,
                points_2d=None, points_3d=None, options: SolveOptions | None = None) -> PoseResult:
@@ -213,10 +220,9 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         best, iters0 = _refine_starts(D, [(initial[0], initial[1], K, "initial")], estimate_focal, opts,
                                       max_iterations=8)
         if best is not None and _fits_all(D, best, thr):
-            if not best[6]:
-                best, it2 = _refine_starts(D, [best[1:4] + ("initial",)], estimate_focal, opts)
-                iters0 += it2
+            best, it2 = _converge(D, best, estimate_focal, opts)
             _, R, t, Kf, lab, H, _ = best
+            iters0 += it2
             return _result(D, R, t, Kf, H, np.ones(D.n, dtype=bool), np.ones(D.m, dtype=bool), iters0,
                            "initial+lm", estimate_focal)
     else:
@@ -232,8 +238,8 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     iters += iters0
     label = "" if best is None else best[4]
     fits = best is not None and _fits_all(D, best, thr)
-    if fits and not best[6]:  # it fits but stopped at the cap: finish the refinement
-        best, it2 = _refine_starts(D, [(best[1], best[2], best[3], label)], estimate_focal, opts)
+    if fits:
+        best, it2 = _converge(D, best, estimate_focal, opts)
         iters += it2
     if not fits and not estimate_focal and D.n >= 3 and label != "p3l" and not (robust and D.n >= 6):
         # the linear start landed in a poor minimum: try the minimal solver too (no-robust path)
