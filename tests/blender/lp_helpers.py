@@ -59,6 +59,18 @@ def state(scene):
     }
 
 
+def add_paired_lines(photo, lines_2d, lines_3d):
+    """Add each (2D, 3D) line to ``photo`` (uids 1, 2, …) and pair them through the real operator."""
+    import bpy
+
+    for i, (a, b) in enumerate(zip(lines_2d, lines_3d, strict=True)):
+        l2, l3 = photo.lines_2d.add(), photo.lines_3d.add()
+        l2.uid, l2.p1, l2.p2 = i + 1, a[0].tolist(), a[1].tolist()
+        l3.uid, l3.p1, l3.p2 = i + 1, b[0].tolist(), b[1].tolist()
+        photo.active_line_2d_index = photo.active_line_3d_index = i
+        assert bpy.ops.linepose.pair() == {'FINISHED'}
+
+
 def select_edges_on_segments(obj, segments, tol=1e-4):
     """In Edit Mode of ``obj``: select exactly the edges lying on the given world segments (K, 2, 3)."""
     import bmesh

@@ -7,7 +7,7 @@ from importlib import import_module
 import bpy
 import numpy as np
 import pytest
-from lp_helpers import copy_sample, load_json
+from lp_helpers import add_paired_lines, copy_sample, load_json
 
 
 def _synthetic_photo(linepose, scene, name, width, height, fx, seed, n=12):
@@ -18,12 +18,7 @@ def _synthetic_photo(linepose, scene, name, width, height, fx, seed, n=12):
     assert bpy.ops.linepose.add_photo_from_image(image=img.name) == {'FINISHED'}
     photo = scene.linepose.photos[scene.linepose.active_photo_index]
     photo.focal_unit, photo.focal_px = 'PX', fx
-    for i, (a, b) in enumerate(zip(prob.lines_2d, prob.lines_3d, strict=True)):
-        l2, l3 = photo.lines_2d.add(), photo.lines_3d.add()
-        l2.uid, l2.p1, l2.p2 = i + 1, a[0].tolist(), a[1].tolist()
-        l3.uid, l3.p1, l3.p2 = i + 1, b[0].tolist(), b[1].tolist()
-        photo.active_line_2d_index = photo.active_line_3d_index = i
-        assert bpy.ops.linepose.pair() == {'FINISHED'}
+    add_paired_lines(photo, prob.lines_2d, prob.lines_3d)
     return photo, prob
 
 

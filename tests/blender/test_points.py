@@ -10,7 +10,7 @@ from importlib import import_module
 import bpy
 import numpy as np
 import pytest
-from lp_helpers import load_json, rna_snapshot, state
+from lp_helpers import add_paired_lines, load_json, rna_snapshot, state
 
 ADDON = "bl_ext.user_default.linepose"
 W, H, FX = 640, 480, 520.0
@@ -34,13 +34,6 @@ def _photo(scene, name="img"):
     return photo
 
 
-def _add_lines(photo, prob):
-    for i, (a, b) in enumerate(zip(prob.lines_2d, prob.lines_3d, strict=True)):
-        l2, l3 = photo.lines_2d.add(), photo.lines_3d.add()
-        l2.uid, l2.p1, l2.p2 = i + 1, a[0].tolist(), a[1].tolist()
-        l3.uid, l3.p1, l3.p2 = i + 1, b[0].tolist(), b[1].tolist()
-        photo.active_line_2d_index = photo.active_line_3d_index = i
-        assert bpy.ops.linepose.pair() == {'FINISHED'}
 
 
 def _write_pairs(path, prob, points_2d, points_3d):
@@ -85,7 +78,7 @@ def test_import_export_round_trip_keeps_points_exactly(linepose, scene, tmp_path
 def test_solve_with_three_lines_and_two_points_matches_truth(linepose, scene):
     prob = _problem(linepose, 11, 3, 2)
     photo = _photo(scene)
-    _add_lines(photo, prob)
+    add_paired_lines(photo, prob.lines_2d, prob.lines_3d)
     hl = _headless()
     with pytest.raises(RuntimeError, match="at least 4 pairs"):
         bpy.ops.linepose.solve()            # 3 lines alone are too few
