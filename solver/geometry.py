@@ -7,6 +7,8 @@ corner, y down, pixel centres at +0.5. ω-φ-κ are those of the seed paper (Cho
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .types import Intrinsics
@@ -28,13 +30,13 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def so3_exp(w: np.ndarray) -> np.ndarray:
     """Rodrigues: (3,) rotation vector -> (3, 3) rotation."""
-    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    x, y, z = w.tolist() if isinstance(w, np.ndarray) else (float(w[0]), float(w[1]), float(w[2]))
     th2 = x * x + y * y + z * z
     if th2 < 1e-16:
         a, b = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
     else:
         th = th2 ** 0.5
-        a, b = np.sin(th) / th, (1.0 - np.cos(th)) / th2
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
     return np.array([
         [1.0 - b * (y * y + z * z), b * x * y - a * z, b * x * z + a * y],
         [b * x * y + a * z, 1.0 - b * (x * x + z * z), b * y * z - a * x],

@@ -1,8 +1,9 @@
 """Levenberg–Marquardt refinement on SO(3) × R³ (× f) with an analytic Jacobian, and the pose covariance.
 
 Cost: the sum of squared pixel distances of the projected 3D segment endpoints to their image lines, plus the
-squared reprojection errors of the point pairs. Parameters: a left rotation increment ω (R ← exp([ω]×) R), the
-translation t, and optionally the focal length f (fx = f, fy = f · fy/fx of the start).
+squared reprojection errors of the point pairs. Parameters: an increment of the camera frame
+x_c ← exp([ω]×) x_c + δt (R ← exp([ω]×) R, t ← exp([ω]×) t + δt: ω turns the camera about its own centre), and
+optionally the focal length f (fx = f, fy = f · fy/fx of the start).
 Conventions as in :mod:`solver.types`.
 """
 
@@ -50,6 +51,7 @@ class Problem:
             self.uvp = np.asarray(points_2d, float)
         self.m = 2 * n + 2 * self.n_points
         self._K = None
+        self._f = self._fkey = None
         if K is not None:
             self._prepare(K)
 
@@ -74,41 +76,51 @@ class Problem:
         self.rc = np.concatenate(c)
         self._K = key
 
+    def _scaled(self, f: float) -> tuple[np.ndarray, np.ndarray]:
+        """f · a and f · κ b (cached for the last f)."""
+        if self._f != f or self._fkey != self._K:
+            self._fra, self._frb, self._f, self._fkey = f * self.ra, f * self.rb, f, self._K
+        return self._fra, self._frb
+
     def residuals(self, R, t, K) -> np.ndarray:
         self._prepare(K)
-        Xc = R @ self.XT
-        iz = 1.0 / (Xc[2] + t[2])
-        return K.fx * (self.ra * (Xc[0] + t[0]) + self.rb * (Xc[1] + t[1])) * iz + self.rc
+        fra, frb = self._scaled(K.fx)
+        xc = R @ self.XT
+        xc += t[:, None]
+        return (fra * xc[0] + frb * xc[1]) / xc[2] + self.rc
 
     def linearize(self, R, t, K, estimate_focal: bool):
-        """Residuals (m,) and the TRANSPOSED Jacobian (6 or 7, m) w.r.t. (ω, t[, f])."""
+        """Residuals (m,) and the TRANSPOSED Jacobian (6 or 7, m) w.r.t. (ω, δt[, f]).
+
+        The increment rotates and shifts the camera frame: x_c ← exp([ω]×) x_c + δt (see :func:`apply_step`), so
+        the rotation rows depend on the normalised image point only: J_ω = x_c × ∂r/∂x_c.
+        """
         self._prepare(K)
-        q = R @ self.XT
-        iz = 1.0 / (q[2] + t[2])
-        xn = (q[0] + t[0]) * iz
-        yn = (q[1] + t[1]) * iz
-        s = self.ra * xn + self.rb * yn
-        f = K.fx
-        r = f * s + self.rc
-        JT = np.empty((7 if estimate_focal else 6, len(r)))
-        g0 = f * self.ra * iz
-        g1 = f * self.rb * iz
-        g2 = -f * s * iz
-        JT[0] = q[1] * g2 - q[2] * g1      # (q × g)
-        JT[1] = q[2] * g0 - q[0] * g2
-        JT[2] = q[0] * g1 - q[1] * g0
-        JT[3] = g0
-        JT[4] = g1
-        JT[5] = g2
+        fra, frb = self._scaled(K.fx)
+        xc = R @ self.XT
+        xc += t[:, None]
+        iz = 1.0 / xc[2]
+        xn = xc[0] * iz
+        yn = xc[1] * iz
+        fs = fra * xn + frb * yn            # f · s, s = a x + κ b y
+        JT = np.empty((7 if estimate_focal else 6, len(fs)))
+        np.subtract(-frb, yn * fs, out=JT[0])   # x_c × (f a, f κ b, −f s) / z
+        np.add(fra, xn * fs, out=JT[1])
+        np.subtract(frb * xn, fra * yn, out=JT[2])
+        np.multiply(fra, iz, out=JT[3])
+        np.multiply(frb, iz, out=JT[4])
+        np.multiply(fs, -iz, out=JT[5])
         if estimate_focal:
-            JT[6] = s
-        return r, JT
+            np.multiply(fs, 1.0 / K.fx, out=JT[6])
+        return fs + self.rc, JT
 
 
-def _apply(R, t, K, delta, estimate_focal):
-    R2 = so3_exp(delta[:3]) @ R
-    t2 = t + delta[3:6]
-    K2 = K.with_focal(K.fx + delta[6]) if estimate_focal else K
+def apply_step(R, t, K, delta, estimate_focal):
+    """The pose (and focal length) after the increment δ = (ω, δt[, δf]): x_c ← exp([ω]×) x_c + δt."""
+    E = so3_exp(delta[:3])
+    R2 = E @ R
+    t2 = E @ t + delta[3:6]
+    K2 = K.with_focal(K.fx + float(delta[6])) if estimate_focal else K
     return R2, t2, K2
 
 
@@ -119,36 +131,38 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
     r, JT = prob.linearize(R, t, K, estimate_focal)
     cost = 0.5 * float(r @ r)
     it = 0
-    p = JT.shape[0]
-    idx = np.arange(p)
+    H = None
+    solve = np.linalg.solve
     for it in range(1, max_iterations + 1):
         H = JT @ JT.T
         grad = JT @ r
-        diag = np.maximum(H[idx, idx], 1e-12)
+        diag = None
         improved = False
         for _ in range(12):
             gauss_newton = lam <= 1e-6  # negligible damping: solve H δ = −g as it is
             if gauss_newton:
                 A = H
             else:
-                A = H.copy()
-                A[idx, idx] += lam * diag
+                if diag is None:
+                    diag = np.maximum(H.diagonal(), 1e-12)
+                A = H + np.diag(lam * diag)
             try:
-                delta = np.linalg.solve(A, -grad)
+                delta = solve(A, grad)
             except np.linalg.LinAlgError:
                 lam = max(lam, 1e-6) * 10.0
                 continue
+            delta = -delta
             # the model's decrease: −gᵀδ − ½ δᵀHδ, which is −½ gᵀδ for the undamped step
             gd = float(grad @ delta)
             pred = -0.5 * gd if gauss_newton else -gd - 0.5 * float(delta @ (H @ delta))
             if 0.0 <= pred <= tol * cost and lam < 1e-3:
                 # converged: the remaining decrease is negligible; take the (tiny) step and stop
-                R, t, K = _apply(R, t, K, delta, estimate_focal)
+                R, t, K = apply_step(R, t, K, delta, estimate_focal)
                 return RefineResult(R, t, K, it, max(cost - pred, 0.0), prob.m, H)
-            R2, t2, K2 = _apply(R, t, K, delta, estimate_focal)
-            if K2.fx <= 0:
-                lam *= 10.0
+            if estimate_focal and K.fx + float(delta[6]) <= 0.0:
+                lam = max(lam, 1e-6) * 10.0
                 continue
+            R2, t2, K2 = apply_step(R, t, K, delta, estimate_focal)
             # an undamped step is usually accepted: linearise at the trial point at once (its residuals are
             # part of that), so that an accepted step costs one evaluation instead of two
             if gauss_newton:
@@ -156,7 +170,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
             else:
                 r2, JT2 = prob.residuals(R2, t2, K2), None
             c2 = 0.5 * float(r2 @ r2)
-            if np.isfinite(c2) and c2 <= cost:
+            if c2 <= cost:  # False for NaN
                 improved = True
                 break
             lam = max(lam, 1e-6) * 10.0
@@ -165,7 +179,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         rel = (cost - c2) / max(cost, 1e-300)
         R, t, K, cost = R2, t2, K2, c2
         lam = max(lam * 0.1, 1e-12)
-        if rel < tol * 1e-3 or float(np.abs(delta).max()) < 1e-14 or cost < 1e-24:
+        if rel < tol * 1e-3 or cost < 1e-24 or max(abs(v) for v in delta.tolist()) < 1e-14:
             break
         r, JT = (r2, JT2) if JT2 is not None else prob.linearize(R, t, K, estimate_focal)
     return RefineResult(R, t, K, it, cost, prob.m, H)
@@ -188,12 +202,11 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
             raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
-    # propagate to (C, ω, φ, κ) for left increments R ← exp([δ]×) R, t ← t + δt:
-    # C = −Rᵀt gives dC/dδ = −Rᵀ[t]×, dC/dt = −Rᵀ; R_cw = Rᵀ gives dR_cw = −R_cw [δ]×, and the angles
+    # propagate to (C, ω, φ, κ) for the increments R ← exp([δ]×) R, t ← exp([δ]×) t + δt:
+    # C = −Rᵀt gives dC/dδ = 0, dC/dδt = −Rᵀ; R_cw = Rᵀ gives dR_cw = −R_cw [δ]×, and the angles
     # ω = atan2(R21, R22), φ = −asin(R20), κ = atan2(R10, R00) of R_cw are differentiated analytically
     # (dR_cw/dδ_k)[i, j] = −(e_j × R_cw[i])_k, so each needed entry's gradient over k is one cross product
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R.T.tolist()       # R_cw rows
-    t0, t1, t2 = (float(v) for v in t)
     d21 = (-a22, 0.0, a20)          # −(e1 × R_cw[2])
     d22 = (a21, -a20, 0.0)          # −(e2 × R_cw[2])
     d20 = (0.0, a22, -a21)          # −(e0 × R_cw[2])
@@ -203,10 +216,10 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
     wk = a00 * a00 + a10 * a10 + 1e-300
     cphi = max(wo ** 0.5, 1e-12)
     D = np.array([
-        # dC/dδ = −Rᵀ[t]× (row i: t × R_cw[i]), dC/dt = −Rᵀ
-        [t1 * a02 - t2 * a01, t2 * a00 - t0 * a02, t0 * a01 - t1 * a00, -a00, -a01, -a02],
-        [t1 * a12 - t2 * a11, t2 * a10 - t0 * a12, t0 * a11 - t1 * a10, -a10, -a11, -a12],
-        [t1 * a22 - t2 * a21, t2 * a20 - t0 * a22, t0 * a21 - t1 * a20, -a20, -a21, -a22],
+        # dC/dδ = 0, dC/dδt = −Rᵀ
+        [0.0, 0.0, 0.0, -a00, -a01, -a02],
+        [0.0, 0.0, 0.0, -a10, -a11, -a12],
+        [0.0, 0.0, 0.0, -a20, -a21, -a22],
         [(a22 * d21[k] - a21 * d22[k]) / wo for k in range(3)] + [0.0, 0.0, 0.0],
         [-d20[k] / cphi for k in range(3)] + [0.0, 0.0, 0.0],
         [(a00 * d10[k] - a10 * d00[k]) / wk for k in range(3)] + [0.0, 0.0, 0.0],

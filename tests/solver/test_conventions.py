@@ -58,7 +58,8 @@ def test_std_propagation_matches_finite_differences():
         for k in range(6):
             d = np.zeros(6)
             d[k] = 1e-7
-            R2, t2 = so3_exp(d[:3]) @ R, t + d[3:]
+            E = so3_exp(d[:3])
+            R2, t2 = E @ R, E @ t + d[3:]  # the increment of solver.refine.apply_step
             D[:3, k] = (camera_center(R2, t2) - camera_center(R, t)) / 1e-7
             D[3:, k] = (opk_from_rotation(R2.T) - opk_from_rotation(R.T)) / 1e-7
         sd = np.sqrt(np.diag(D @ cov @ D.T))
