@@ -16,9 +16,8 @@ from .types import Intrinsics
 
 def det3(M: np.ndarray) -> float:
     """Determinant of a (3, 3) matrix (without np.linalg's per-call overhead)."""
-    return float(M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-                 - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-                 + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M.tolist()
+    return m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20) + m02 * (m10 * m21 - m11 * m20)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -71,9 +70,29 @@ def rotation_angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
 
 def nearest_rotation(M: np.ndarray) -> np.ndarray:
     """Closest rotation (Frobenius) to a (3, 3) matrix."""
-    U, _, Vt = np.linalg.svd(M)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    return U @ D @ Vt
+    return polar_rotation(M)[0]
+
+
+def polar_rotation(M: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotation R (3, 3) that maximises tr(Rᵀ M) (the closest one to M, Frobenius), and that maximum.
+
+    Horn's quaternion form: tr(R(q)ᵀ M) = qᵀ N q for a symmetric (4, 4) N, maximised by N's top eigenvector;
+    the answer is always a proper rotation (it is the SVD's U diag(1, 1, ±1) Vᵀ without the sign test).
+    """
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M.tolist()
+    N = np.array([
+        [m00 + m11 + m22, m21 - m12, m02 - m20, m10 - m01],
+        [m21 - m12, m00 - m11 - m22, m01 + m10, m02 + m20],
+        [m02 - m20, m01 + m10, m11 - m00 - m22, m12 + m21],
+        [m10 - m01, m02 + m20, m12 + m21, m22 - m00 - m11],
+    ])
+    ev, V = np.linalg.eigh(N)
+    w, x, y, z = V[:, 3].tolist()
+    return np.array([
+        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
+        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
+    ]), float(ev[3])
 
 
 def _rx(a: float) -> np.ndarray:
@@ -100,14 +119,15 @@ def opk_from_rotation(R_cw: np.ndarray) -> np.ndarray:
     """Inverse of :func:`rotation_from_opk`: (3, 3) camera→world -> (3,) (ω, φ, κ) radians, φ in [−π/2, π/2]."""
     # R = Rz(k) Ry(p) Rx(o): R[2,0] = -sin p, R[2,1] = cos p sin o, R[2,2] = cos p cos o,
     # R[0,0] = cos k cos p, R[1,0] = sin k cos p
-    sp = -R_cw[2, 0]
-    phi = float(np.arcsin(np.clip(sp, -1.0, 1.0)))
+    (r00, r01, _), (r10, r11, _), (r20, r21, r22) = np.asarray(R_cw, dtype=float).tolist()
+    sp = min(max(-r20, -1.0), 1.0)
+    phi = math.asin(sp)
     if abs(sp) < 1.0 - 1e-12:
-        omega = float(np.arctan2(R_cw[2, 1], R_cw[2, 2]))
-        kappa = float(np.arctan2(R_cw[1, 0], R_cw[0, 0]))
+        omega = math.atan2(r21, r22)
+        kappa = math.atan2(r10, r00)
     else:  # gimbal lock: put everything in kappa
         omega = 0.0
-        kappa = float(np.arctan2(-R_cw[0, 1], R_cw[1, 1]))
+        kappa = math.atan2(-r01, r11)
     return np.array([omega, phi, kappa])
 
 

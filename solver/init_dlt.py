@@ -10,44 +10,48 @@ from __future__ import annotations
 import numpy as np
 
 from .constraints import normalise_world
-from .geometry import det3
+from .geometry import det3, polar_rotation
 
 
-def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = False
+def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = False,
+             centroid: np.ndarray | None = None, radius: float | None = None
              ) -> tuple[np.ndarray, np.ndarray, float] | None:
     """Pose from C ≥ 11 constraints: normals (C, 3) and world points (C, 3).
 
+    ``centroid`` (3,) and ``radius`` (RMS distance from it) of X_rows may be passed when already known.
     Returns (R (3, 3), t (3,), g) with g the focal factor of the normals' frame (1.0 unless estimated),
     or None when the system is rank deficient.
     """
-    mu, s = normalise_world(X_rows)
-    Xn = (X_rows - mu) / s
-    Xh = np.concatenate([Xn, np.ones((len(Xn), 1))], axis=1)
-    A = (n_rows[:, :, None] * Xh[:, None, :]).reshape(len(Xn), 12)
-    if len(A) < 11:
+    if len(n_rows) < 11:
         return None
+    mu, s = normalise_world(X_rows) if centroid is None else (centroid, radius)
+    Xh = np.empty((len(X_rows), 4))
+    np.multiply(X_rows - mu, 1.0 / s, out=Xh[:, :3])
+    Xh[:, 3] = 1.0
+    A = (n_rows[:, :, None] * Xh[:, None, :]).reshape(len(Xh), 12)
     # null vector of A from the 12×12 normal matrix (cheaper than the SVD of A; the data are normalised)
     ev, V = np.linalg.eigh(A.T @ A)
     if ev[1] < 1e-14 * ev[-1]:
         return None
-    P = V[:, 0].reshape(3, 4)
-    M, tau = P[:, :3] / s, P[:, 3] - P[:, :3] @ mu / s
+    # P = [M | τ] in the normalised frame: back to world units, M ← M / s, τ ← τ − M μ / s
+    p = V[:, 0].tolist()
+    mx, my, mz = (float(v) for v in mu)
+    rows = []
+    for i in range(3):
+        a, b, c, d = p[4 * i:4 * i + 4]
+        rows.append((a / s, b / s, c / s, d - (a * mx + b * my + c * mz) / s))
     g = 1.0
     if estimate_focal:
-        n1, n2, n3 = np.linalg.norm(M, axis=1)
+        n1, n2, n3 = ((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) ** 0.5 for r in rows)
         g = 0.5 * (n1 + n2) / n3
         if not np.isfinite(g) or g <= 0:
             return None
-        M = M * np.array([1.0 / g, 1.0 / g, 1.0])[:, None]
-        tau = tau * np.array([1.0 / g, 1.0 / g, 1.0])
-    if det3(M) < 0:
+        rows = [tuple(v / g for v in rows[0]), tuple(v / g for v in rows[1]), rows[2]]
+    M = np.array([r[:3] for r in rows])
+    tau = np.array([r[3] for r in rows])
+    if det3(M) < 0:  # the null vector's sign is arbitrary: take the one with det M > 0
         M, tau = -M, -tau
-    U, sing, Vt = np.linalg.svd(M)
-    lam = float(sing.sum()) / 3.0
-    if lam <= 0:
+    R, trace = polar_rotation(M)   # M ≈ λ R; λ = Σ σ_i / 3 = tr(Rᵀ M) / 3
+    if trace <= 0:
         return None
-    R = U @ Vt
-    if det3(R) < 0:  # cannot happen for det(M) > 0 up to rounding; keep R a rotation regardless
-        R = U @ np.diag([1.0, 1.0, -1.0]) @ Vt
-    t = tau / lam
-    return R, t, g
+    return R, tau * (3.0 / trace), g

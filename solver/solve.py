@@ -12,13 +12,14 @@ Pipeline of the default method:
 
 from __future__ import annotations
 
+import math
 from itertools import combinations
 
 import numpy as np
 
 from . import robust as _robust
 from .constraints import point_normals, stack_constraints
-from .geometry import camera_center, depths, image_lines, opk_from_rotation, pair_rms, plane_normals
+from .geometry import depths, image_lines, opk_from_rotation, plane_normals
 from .init_dlt import dlt_pose
 from .init_planar import planar_poses
 from .minimal import p3l
@@ -46,12 +47,19 @@ class _Data:
         self.normals = plane_normals(self.lines_px, K)
         d = l3[:, 1] - l3[:, 0]
         self.dirs = d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
-        self.K_inv = np.array([[1.0 / K.fx, 0.0, -K.cx / K.fx], [0.0, 1.0 / K.fy, -K.cy / K.fy], [0.0, 0.0, 1.0]])
-        self.pnormals = point_normals(p2, self.K_inv) if self.m else np.zeros((0, 3))
-        X = np.concatenate([l3.reshape(-1, 3), p3]) if self.m else l3.reshape(-1, 3)
-        Xc = X - X.sum(axis=0) / len(X)
-        ev = np.linalg.eigvalsh(Xc.T @ Xc)                 # ascending; planarity = σ_min / σ_max
-        self.planarity = float(np.sqrt(max(ev[0], 0.0) / ev[2])) if ev[2] > 0 else 0.0
+        if self.m:
+            K_inv = np.array([[1.0 / K.fx, 0.0, -K.cx / K.fx], [0.0, 1.0 / K.fy, -K.cy / K.fy], [0.0, 0.0, 1.0]])
+            self.pnormals = point_normals(p2, K_inv)
+            X = np.concatenate([l3.reshape(-1, 3), p3])
+        else:
+            self.pnormals = np.zeros((0, 3))
+            X = l3.reshape(-1, 3)
+        self.centroid = X.sum(axis=0) / len(X)
+        Xc = X - self.centroid
+        ev = np.linalg.eigvalsh(Xc.T @ Xc).tolist()    # ascending; planarity = σ_min / σ_max
+        #: RMS distance of the world points from their centroid (m)
+        self.radius = (sum(ev) / len(X)) ** 0.5 if ev[2] > 0 else 1.0
+        self.planarity = (max(ev[0], 0.0) / ev[2]) ** 0.5 if ev[2] > 0 else 0.0
         self.dir_gram = self.dirs.T @ self.dirs
         evd = self.dir_eig = np.linalg.eigvalsh(self.dir_gram)
         #: ≈ 0 when every line direction is parallel to one plane (e.g. two families of parallel lines)
@@ -113,7 +121,8 @@ def _linear_starts(D: _Data, K: Intrinsics, estimate_focal: bool, line_mask=None
         for R, t, g in planar_poses(n_rows, X_rows, estimate_focal):
             starts.append((R, t, K.with_focal(K.fx * g) if estimate_focal else K, "planar"))
     if not planar and len(n_rows) >= 12:
-        res = dlt_pose(n_rows, X_rows, estimate_focal)
+        known = line_mask is None and point_mask is None and not D.m  # then X_rows are exactly D's points
+        res = dlt_pose(n_rows, X_rows, estimate_focal, *((D.centroid, D.radius) if known else ()))
         if res is not None:
             R, t, g = res
             starts.append((R, t, K.with_focal(K.fx * g) if estimate_focal else K, "dlt"))
@@ -267,24 +276,31 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
 
 def _fits_all(D: _Data, best, thr) -> bool:
     d, pe = D.errors(*best[1:4])
-    return bool((pair_rms(d) <= thr).all()) and bool((pe <= thr).all())
+    return bool(np.einsum("ij,ij->i", d, d).max() <= 2.0 * thr * thr) and (not D.m or bool(pe.max() <= thr))
 
 
 def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
     d, pe = D.errors(R, t, K)
-    res = pair_rms(d)
-    sq = np.concatenate([(d[line_in] ** 2).ravel(), pe[point_in] ** 2])
-    m = len(sq)
-    ssr = float(sq.sum())
+    e = np.einsum("ij,ij->i", d, d)                   # per pair, the sum of its two squared distances
+    res = np.sqrt(0.5 * e)
+    n_in = int(np.count_nonzero(line_in))
+    ssr_lines = float(e[line_in].sum()) if n_in < D.n else float(e.sum())
+    ssr = ssr_lines
+    m = 2 * n_in                                       # distances in the RMS
+    m_res = 2 * n_in                                   # residuals in the fit
+    if D.m:
+        pin = pe[point_in]
+        ssr += float(pin @ pin)
+        m += len(pin)
+        m_res += 2 * len(pin)
     rms = (ssr / m) ** 0.5 if m else 0.0
-    std = pose_std(R, t, H, ssr, m, estimate_focal)
-    J_ok = np.isfinite(std["position_m"]).all()
-    if not J_ok and m > (7 if estimate_focal else 6):
+    std = pose_std(R, t, H, ssr, m_res, estimate_focal)
+    if not math.isfinite(float(std["position_m"].sum())) and m_res > (7 if estimate_focal else 6):
         check_degenerate(D.l3, D.p3, D.lines_px)
         raise DegenerateConfigurationError(
             "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
             "(e.g. all lines in a plane through the camera, or too few independent directions)")
-    return PoseResult(rotation=R, translation=t, camera_center=camera_center(R, t), intrinsics=K,
-                      residuals_px=res, inliers=line_in.copy(), rms_px=rms, iterations=int(iters), std=std,
+    return PoseResult(rotation=R, translation=t, camera_center=-(R.T @ t), intrinsics=K,
+                      residuals_px=res, inliers=line_in, rms_px=rms, iterations=int(iters), std=std,
                       opk=opk_from_rotation(R.T), method=label, point_residuals_px=pe,
-                      point_inliers=point_in.copy())
+                      point_inliers=point_in)

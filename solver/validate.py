@@ -44,17 +44,18 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
         p3 = as_array(points_3d, (3,), "points_3d")
     if len(p2) != len(p3):
         raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
-    d2 = l2[:, 1] - l2[:, 0]
-    d3 = l3[:, 1] - l3[:, 0]
-    len2 = np.sqrt(np.einsum("ij,ij->i", d2, d2))
-    len3 = np.sqrt(np.einsum("ij,ij->i", d3, d3))
-    scale = max(1.0, float(np.abs(l3).max())) if len(l3) else 1.0
-    if (len2 < 1e-6).any():
-        raise InvalidInputError(f"{int(np.sum(len2 < 1e-6))} image line(s) have zero length "
-                                f"(first: pair {int(np.argmax(len2 < 1e-6))})")
-    if (len3 < 1e-9 * scale).any():
-        raise InvalidInputError(f"{int(np.sum(len3 < 1e-9 * scale))} world line(s) have zero length "
-                                f"(first: pair {int(np.argmax(len3 < 1e-9 * scale))})")
+    if len(l2):
+        d2 = l2[:, 1] - l2[:, 0]
+        d3 = l3[:, 1] - l3[:, 0]
+        sq2 = np.einsum("ij,ij->i", d2, d2)
+        sq3 = np.einsum("ij,ij->i", d3, d3)
+        if sq2.min() < 1e-12:
+            raise InvalidInputError(f"{int(np.sum(sq2 < 1e-12))} image line(s) have zero length "
+                                    f"(first: pair {int(np.argmax(sq2 < 1e-12))})")
+        tiny = (1e-9 * max(1.0, float(np.abs(l3).max()))) ** 2
+        if sq3.min() < tiny:
+            raise InvalidInputError(f"{int(np.sum(sq3 < tiny))} world line(s) have zero length "
+                                    f"(first: pair {int(np.argmax(sq3 < tiny))})")
     return l2, l3, p2, p3
 
 
@@ -87,19 +88,21 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
     ev = np.linalg.eigvalsh(S) if gram_eig is None else gram_eig
     if ev[1] < 1e-12 * n:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines are parallel")
-    # all lines through one point: the least-squares point closest to every line
+    # all lines through one point: the least-squares point p closest to every line solves Σ (I − d dᵀ) p = b
     p0 = lines_3d[:, 0]
-    A = n * np.eye(3) - S                                   # Σ (I − d dᵀ)
-    b = p0.sum(axis=0) - dirs.T @ np.einsum("ij,ij->i", dirs, p0)
-    try:
-        p = np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:
-        p = np.linalg.lstsq(A, b, rcond=None)[0]
+    b = (p0.sum(axis=0) - dirs.T @ np.einsum("ij,ij->i", dirs, p0)).tolist()
+    (s00, s01, s02), (_, s11, s12), (_, _, s22) = S.tolist()
+    a00, a11, a22, a01, a02, a12 = n - s00, n - s11, n - s22, -s01, -s02, -s12   # A = n I − S, symmetric
+    c00, c01, c02 = a11 * a22 - a12 * a12, a02 * a12 - a01 * a22, a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02  # = Π (n − λ_i) ≥ n (n − λ_max) (n − λ_mid) > 0 here
+    c11, c12, c22 = a00 * a22 - a02 * a02, a01 * a02 - a00 * a12, a00 * a11 - a01 * a01
+    p = np.array([c00 * b[0] + c01 * b[1] + c02 * b[2], c01 * b[0] + c11 * b[1] + c12 * b[2],
+                  c02 * b[0] + c12 * b[1] + c22 * b[2]]) / det
     v = p0 - p
     w = v - np.einsum("ij,ij->i", v, dirs)[:, None] * dirs
     X = lines_3d.reshape(-1, 3)
     scale = float(np.abs(X - X[0]).max()) or 1.0
-    if float(np.abs(w).max()) < 1e-6 * scale:
+    if float(np.einsum("ij,ij->i", w, w).max()) < (1e-6 * scale) ** 2:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines pass through one point")
     # all image lines identical (every world line in one plane through the camera centre)
     l0 = lines_px[0]
