@@ -26,6 +26,7 @@ class RefineResult:
     cost: float            #: ½ Σ r²
     n_residuals: int
     H: np.ndarray | None = None  #: JᵀJ of the last linearisation (at or next to the result), (p, p)
+    H_inv: np.ndarray | None = None  #: its inverse when the last step solved it undamped (else None), (p, p)
 
 
 class Problem:
@@ -61,19 +62,22 @@ class Problem:
         if self._K == key:
             return
         cx, cy, kappa = key
-        rows_X = [self.X]
-        a, b, c = [self.a], [self.b], [self.a * cx + self.b * cy + self.c]
+        m = self.m
+        XhT = np.empty((4, m))             # homogeneous world points, transposed
+        coef = np.empty((3, m))            # rows a, κ b, c
+        n2 = 2 * self.n_lines
+        XhT[:3, :n2] = self.X.T
+        XhT[3] = 1.0
+        coef[0, :n2] = self.a
+        coef[1, :n2] = self.b * kappa
+        coef[2, :n2] = self.a * cx + self.b * cy + self.c
         if self.n_points:
-            mp = self.n_points
-            rows_X.append(np.repeat(self.Xp, 2, axis=0))
-            one, zero = np.ones(mp), np.zeros(mp)
-            a.append(np.stack([one, zero], 1).ravel())
-            b.append(np.stack([zero, one], 1).ravel())
-            c.append(np.stack([cx - self.uvp[:, 0], cy - self.uvp[:, 1]], 1).ravel())
-        self.XT = np.ascontiguousarray(np.concatenate(rows_X).T)
-        self.ra = np.concatenate(a)
-        self.rb = np.concatenate(b) * kappa
-        self.rc = np.concatenate(c)
+            XhT[:3, n2:] = np.repeat(self.Xp, 2, axis=0).T
+            coef[0, n2:] = np.tile([1.0, 0.0], self.n_points)
+            coef[1, n2:] = np.tile([0.0, kappa], self.n_points)
+            coef[2, n2:] = np.stack([cx - self.uvp[:, 0], cy - self.uvp[:, 1]], 1).ravel()
+        self.XhT, self.XT = XhT, XhT[:3]
+        self.ra, self.rb, self.rc = coef
         self._K = key
 
     def _scaled(self, f: float) -> tuple[np.ndarray, np.ndarray]:
@@ -90,15 +94,18 @@ class Problem:
         return (fra * xc[0] + frb * xc[1]) / xc[2] + self.rc
 
     def linearize(self, R, t, K, estimate_focal: bool):
-        """Residuals (m,) and the TRANSPOSED Jacobian (6 or 7, m) w.r.t. (ω, δt[, f]).
+        """Residuals (m,) and the TRANSPOSED Jacobian (6 or 7, m) w.r.t. (ω, δt[, f]) at the pose (R, t)."""
+        return self.linearize_P(np.column_stack((R, t)), K, estimate_focal)
+
+    def linearize_P(self, P, K, estimate_focal: bool):
+        """:meth:`linearize` at the pose P = [R | t] (3, 4).
 
         The increment rotates and shifts the camera frame: x_c ← exp([ω]×) x_c + δt (see :func:`apply_step`), so
         the rotation rows depend on the normalised image point only: J_ω = x_c × ∂r/∂x_c.
         """
         self._prepare(K)
         fra, frb = self._scaled(K.fx)
-        xc = R @ self.XT
-        xc += t[:, None]
+        xc = P @ self.XhT
         iz = 1.0 / xc[2]
         xn = xc[0] * iz
         yn = xc[1] * iz
@@ -115,23 +122,27 @@ class Problem:
         return fs + self.rc, JT
 
 
-def apply_step(R, t, K, delta, estimate_focal):
-    """The pose (and focal length) after the increment δ = (ω, δt[, δf]): x_c ← exp([ω]×) x_c + δt."""
-    E = so3_exp(delta[:3])
-    R2 = E @ R
-    t2 = E @ t + delta[3:6]
+def apply_step(P, K, delta, estimate_focal):
+    """The pose P = [R | t] (3, 4) (and focal length) after the increment δ = (ω, δt[, δf]):
+    x_c ← exp([ω]×) x_c + δt, i.e. R ← exp([ω]×) R, t ← exp([ω]×) t + δt."""
+    P2 = so3_exp(delta[:3]) @ P
+    P2[:, 3] += delta[3:6]
     K2 = K.with_focal(K.fx + float(delta[6])) if estimate_focal else K
-    return R2, t2, K2
+    return P2, K2
 
 
 def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estimate_focal: bool = False,
            max_iterations: int = 50, tol: float = 1e-5) -> RefineResult:
     """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start)."""
     lam = 1e-6
-    r, JT = prob.linearize(R, t, K, estimate_focal)
+    P = np.column_stack((R, t))
+    r, JT = prob.linearize_P(P, K, estimate_focal)
     cost = 0.5 * float(r @ r)
     it = 0
-    H = None
+    H = H_inv = None
+    p = JT.shape[0]
+    rhs = np.empty((p, p + 1))            # [g | I]: an undamped solve also gives H⁻¹ (for the covariance)
+    rhs[:, 1:] = np.eye(p)
     solve = np.linalg.solve
     for it in range(1, max_iterations + 1):
         H = JT @ JT.T
@@ -140,35 +151,35 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         improved = False
         for _ in range(12):
             gauss_newton = lam <= 1e-6  # negligible damping: solve H δ = −g as it is
-            if gauss_newton:
-                A = H
-            else:
-                if diag is None:
-                    diag = np.maximum(H.diagonal(), 1e-12)
-                A = H + np.diag(lam * diag)
             try:
-                delta = solve(A, grad)
+                if gauss_newton:
+                    rhs[:, 0] = grad
+                    sol = solve(H, rhs)
+                    delta, H_inv = -sol[:, 0], sol[:, 1:]
+                else:
+                    if diag is None:
+                        diag = np.maximum(H.diagonal(), 1e-12)
+                    delta, H_inv = -solve(H + np.diag(lam * diag), grad), None
             except np.linalg.LinAlgError:
                 lam = max(lam, 1e-6) * 10.0
                 continue
-            delta = -delta
             # the model's decrease: −gᵀδ − ½ δᵀHδ, which is −½ gᵀδ for the undamped step
             gd = float(grad @ delta)
             pred = -0.5 * gd if gauss_newton else -gd - 0.5 * float(delta @ (H @ delta))
             if 0.0 <= pred <= tol * cost and lam < 1e-3:
                 # converged: the remaining decrease is negligible; take the (tiny) step and stop
-                R, t, K = apply_step(R, t, K, delta, estimate_focal)
-                return RefineResult(R, t, K, it, max(cost - pred, 0.0), prob.m, H)
+                P, K = apply_step(P, K, delta, estimate_focal)
+                return RefineResult(P[:, :3], P[:, 3], K, it, max(cost - pred, 0.0), prob.m, H, H_inv)
             if estimate_focal and K.fx + float(delta[6]) <= 0.0:
                 lam = max(lam, 1e-6) * 10.0
                 continue
-            R2, t2, K2 = apply_step(R, t, K, delta, estimate_focal)
+            P2, K2 = apply_step(P, K, delta, estimate_focal)
             # an undamped step is usually accepted: linearise at the trial point at once (its residuals are
             # part of that), so that an accepted step costs one evaluation instead of two
             if gauss_newton:
-                r2, JT2 = prob.linearize(R2, t2, K2, estimate_focal)
+                r2, JT2 = prob.linearize_P(P2, K2, estimate_focal)
             else:
-                r2, JT2 = prob.residuals(R2, t2, K2), None
+                r2, JT2 = prob.residuals(P2[:, :3], P2[:, 3], K2), None
             c2 = 0.5 * float(r2 @ r2)
             if c2 <= cost:  # False for NaN
                 improved = True
@@ -177,18 +188,20 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
         if not improved:
             break
         rel = (cost - c2) / max(cost, 1e-300)
-        R, t, K, cost = R2, t2, K2, c2
+        P, K, cost = P2, K2, c2
+        H_inv = None  # H belongs to the previous pose
         lam = max(lam * 0.1, 1e-12)
         if rel < tol * 1e-3 or cost < 1e-24 or max(abs(v) for v in delta.tolist()) < 1e-14:
             break
-        r, JT = (r2, JT2) if JT2 is not None else prob.linearize(R, t, K, estimate_focal)
-    return RefineResult(R, t, K, it, cost, prob.m, H)
+        r, JT = (r2, JT2) if JT2 is not None else prob.linearize_P(P, K, estimate_focal)
+    return RefineResult(P[:, :3], P[:, 3], K, it, cost, prob.m, H, H_inv)
 
 
-def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool) -> dict:
+def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool,
+             H_inv: np.ndarray | None = None) -> dict:
     """1-σ of the centre (m), of ω, φ, κ (deg) and of f (px) from H⁻¹ · SSR / (m − p).
 
-    H (p, p) = JᵀJ at the solution, ssr = Σ r², m residuals.
+    H (p, p) = JᵀJ at the solution (H_inv its inverse, if known), ssr = Σ r², m residuals.
     """
     p = H.shape[0]
     dof = m - p
@@ -197,7 +210,7 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
         return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
     s2 = ssr / dof
     try:
-        cov = s2 * np.linalg.inv(H)
+        cov = s2 * (np.linalg.inv(H) if H_inv is None else H_inv)
         if not np.isfinite(cov).all() or (cov.diagonal() < 0).any():
             raise np.linalg.LinAlgError
     except np.linalg.LinAlgError:

@@ -105,7 +105,7 @@ def _hyp_planar4(D, K, rng, B):
 
 
 def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=None):
-    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations) or None."""
+    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations, RefineResult) or None."""
     if estimate_focal:
         k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
     else:
@@ -153,7 +153,7 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
     if best is None:
         return None
     score, res, inl, pin, _ = best
-    return res.cost, res.R, res.t, res.K, inl, pin, total_it, res.H
+    return res.cost, res.R, res.t, res.K, inl, pin, total_it, res
 
 
 _TOP = 3

@@ -148,15 +148,14 @@ def _p3l_starts(D: _Data, K: Intrinsics, rng, max_triples: int = 40):
 
 def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_mask=None, point_mask=None,
                    max_iterations: int | None = None):
-    """LM from each start on the (masked) pairs; best (cost, R, t, K, label, H) with all points in front."""
+    """LM from each start on the (masked) pairs; best (cost, R, t, K, label, RefineResult, converged) with all
+    points in front."""
     prob = D.problem(line_mask, point_mask)
     max_iterations = opts.max_lm_iterations if max_iterations is None else max_iterations
     best = None
     total_it = 0
     for R, t, K, label in starts:
-        if not (np.isfinite(R).all() and np.isfinite(t).all()):
-            continue
-        if 2 * int((depths(R, t, prob.X) > 0).sum()) < len(prob.X):
+        if 2 * int(np.count_nonzero(depths(R, t, prob.X) > 0)) < len(prob.X):  # also skips NaN starts
             continue
         res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=max_iterations)
         total_it += res.iterations
@@ -165,7 +164,7 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
         if prob.n_points and not _in_front(res.R, res.t, prob.Xp):
             continue
         if best is None or res.cost < best[0]:
-            best = (res.cost, res.R, res.t, res.K, label, res.H, res.iterations < max_iterations)
+            best = (res.cost, res.R, res.t, res.K, label, res, res.iterations < max_iterations)
     return best, total_it
 
 
@@ -230,9 +229,9 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
                                       max_iterations=8)
         if best is not None and _fits_all(D, best, thr):
             best, it2 = _converge(D, best, estimate_focal, opts)
-            _, R, t, Kf, lab, H, _ = best
+            _, R, t, Kf, lab, rr, _ = best
             iters0 += it2
-            return _result(D, R, t, Kf, H, np.ones(D.n, dtype=bool), np.ones(D.m, dtype=bool), iters0,
+            return _result(D, R, t, Kf, rr, np.ones(D.n, dtype=bool), np.ones(D.m, dtype=bool), iters0,
                            "initial+lm", estimate_focal)
     else:
         iters0 = 0
@@ -263,15 +262,15 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     if robust and not fits:
         found = _robust.ransac(D, K, thr, estimate_focal, opts, rng, prior=best)
         if found is not None:
-            cost, R, t, Kr, line_in, point_in, it_r, H = found
-            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), H, True), None
+            cost, R, t, Kr, line_in, point_in, it_r, rr = found
+            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), rr, True), None
             iters += it_r
     if best is None:
         check_degenerate(l3, p3, D.lines_px)  # a degenerate configuration explains the failure best
         raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
                               "(check the pairs and the focal length)")
-    _, R, t, Kf, lab, H, _ = best
-    return _result(D, R, t, Kf, H, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal)
+    _, R, t, Kf, lab, rr, _ = best
+    return _result(D, R, t, Kf, rr, line_in, point_in, iters, (label or lab) + "+lm", estimate_focal)
 
 
 def _fits_all(D: _Data, best, thr) -> bool:
@@ -279,7 +278,8 @@ def _fits_all(D: _Data, best, thr) -> bool:
     return bool(np.einsum("ij,ij->i", d, d).max() <= 2.0 * thr * thr) and (not D.m or bool(pe.max() <= thr))
 
 
-def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
+def _result(D: _Data, R, t, K, rr, line_in, point_in, iters, label, estimate_focal) -> PoseResult:
+    """The PoseResult of the pose (R, t, K) refined as ``rr`` (a RefineResult, for H / H⁻¹)."""
     d, pe = D.errors(R, t, K)
     e = np.einsum("ij,ij->i", d, d)                   # per pair, the sum of its two squared distances
     res = np.sqrt(0.5 * e)
@@ -294,12 +294,13 @@ def _result(D: _Data, R, t, K, H, line_in, point_in, iters, label, estimate_foca
         m += len(pin)
         m_res += 2 * len(pin)
     rms = (ssr / m) ** 0.5 if m else 0.0
-    std = pose_std(R, t, H, ssr, m_res, estimate_focal)
+    std = pose_std(R, t, rr.H, ssr, m_res, estimate_focal, rr.H_inv)
     if not math.isfinite(float(std["position_m"].sum())) and m_res > (7 if estimate_focal else 6):
         check_degenerate(D.l3, D.p3, D.lines_px)
         raise DegenerateConfigurationError(
             "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
             "(e.g. all lines in a plane through the camera, or too few independent directions)")
+    R, t = np.ascontiguousarray(R), np.ascontiguousarray(t)
     return PoseResult(rotation=R, translation=t, camera_center=-(R.T @ t), intrinsics=K,
                       residuals_px=res, inliers=line_in, rms_px=rms, iterations=int(iters), std=std,
                       opk=opk_from_rotation(R.T), method=label, point_residuals_px=pe,
