@@ -27,6 +27,36 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def eigvalsh3(S: np.ndarray) -> tuple[float, float, float]:
+    """Eigenvalues (ascending) of a symmetric positive semi-definite (3, 3) matrix, without LAPACK's call cost.
+
+    The largest comes from the trigonometric closed form (accurate: it is a stationary point of the formula even
+    when two eigenvalues coincide); the other two from the trace and det S = λ₀λ₁λ₂, so that a small eigenvalue is
+    accurate in absolute terms (~1e-16 · λ_max) — what rank tests need (parallel lines, coplanar points).
+    """
+    (s00, s01, s02), (_, s11, s12), (_, _, s22) = S.tolist()
+    q = (s00 + s11 + s22) / 3.0
+    d0, d1, d2 = s00 - q, s11 - q, s22 - q
+    off = s01 * s01 + s02 * s02 + s12 * s12
+    p2 = (d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off) / 6.0
+    if p2 <= 0.0:
+        return q, q, q
+    p = p2 ** 0.5
+    det_c = d0 * (d1 * d2 - s12 * s12) - s01 * (s01 * d2 - s12 * s02) + s02 * (s01 * s12 - d1 * s02)  # det(S − qI)
+    r = min(max(det_c / (2.0 * p * p2), -1.0), 1.0)
+    lmax = q + 2.0 * p * math.cos(math.acos(r) / 3.0)
+    if lmax <= 0.0:
+        return 0.0, 0.0, 0.0
+    det = s00 * (s11 * s22 - s12 * s12) - s01 * (s01 * s22 - s12 * s02) + s02 * (s01 * s12 - s11 * s02)
+    rest = max(3.0 * q - lmax, 0.0)                   # λ₀ + λ₁
+    prod = max(det / lmax, 0.0)                       # λ₀ · λ₁
+    disc = rest * rest - 4.0 * prod
+    if disc <= 0.0:                                   # a repeated pair (or rounding): λ₀ = λ₁
+        return 0.5 * rest, 0.5 * rest, lmax
+    lmid = 0.5 * (rest + disc ** 0.5)
+    return prod / lmid, lmid, lmax                    # prod / λ₁ ≤ λ₁: no cancellation for a small λ₀
+
+
 def so3_exp(w: np.ndarray) -> np.ndarray:
     """Rodrigues: (3,) rotation vector -> (3, 3) rotation."""
     x, y, z = w.tolist() if isinstance(w, np.ndarray) else (float(w[0]), float(w[1]), float(w[2]))
@@ -154,11 +184,13 @@ def image_lines(lines_2d: np.ndarray) -> np.ndarray:
 
     ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line.
     """
-    x1, y1 = lines_2d[:, 0, 0], lines_2d[:, 0, 1]
-    x2, y2 = lines_2d[:, 1, 0], lines_2d[:, 1, 1]
-    a, b = y1 - y2, x2 - x1
-    nrm = np.sqrt(a * a + b * b)
-    return np.stack([a / nrm, b / nrm, (x1 * y2 - x2 * y1) / nrm], axis=1)
+    x1, y1, x2, y2 = lines_2d.reshape(-1, 4).T
+    L = np.empty((len(lines_2d), 3))
+    np.subtract(y1, y2, out=L[:, 0])
+    np.subtract(x2, x1, out=L[:, 1])
+    np.subtract(x1 * y2, x2 * y1, out=L[:, 2])
+    L /= np.hypot(L[:, 0], L[:, 1])[:, None]
+    return L
 
 
 def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import robust as _robust
 from .constraints import point_normals, stack_constraints
-from .geometry import depths, image_lines, opk_from_rotation, plane_normals
+from .geometry import depths, eigvalsh3, image_lines, opk_from_rotation, plane_normals
 from .init_dlt import dlt_pose
 from .init_planar import planar_poses
 from .minimal import p3l
@@ -35,6 +35,7 @@ from .types import (
 from .validate import check_counts, check_degenerate, check_inputs
 
 METHODS = ("auto", "seed")
+_DEFAULTS = SolveOptions()
 
 
 class _Data:
@@ -56,14 +57,14 @@ class _Data:
             X = l3.reshape(-1, 3)
         self.centroid = X.sum(axis=0) / len(X)
         Xc = X - self.centroid
-        ev = np.linalg.eigvalsh(Xc.T @ Xc).tolist()    # ascending; planarity = σ_min / σ_max
+        ev = eigvalsh3(Xc.T @ Xc)                      # ascending; planarity = σ_min / σ_max
         #: RMS distance of the world points from their centroid (m)
         self.radius = (sum(ev) / len(X)) ** 0.5 if ev[2] > 0 else 1.0
         self.planarity = (max(ev[0], 0.0) / ev[2]) ** 0.5 if ev[2] > 0 else 0.0
         self.dir_gram = self.dirs.T @ self.dirs
-        evd = self.dir_eig = np.linalg.eigvalsh(self.dir_gram)
+        evd = self.dir_eig = eigvalsh3(self.dir_gram)
         #: ≈ 0 when every line direction is parallel to one plane (e.g. two families of parallel lines)
-        self.dir_spread = float(evd[0] / evd[2]) if evd[2] > 0 else 0.0
+        self.dir_spread = evd[0] / evd[2] if evd[2] > 0 else 0.0
         self._all = None
         self._err_key, self._err = None, None
 
@@ -196,11 +197,14 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     ------
     InvalidInputError, TooFewPairsError, DegenerateConfigurationError, CheiralityError (all SolverError).
     """
-    opts = options or SolveOptions()
+    opts = options or _DEFAULTS
     if method not in METHODS:
         raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
-    thr = opts.threshold_px if threshold_px is None else float(threshold_px)
-    if not np.isfinite(thr) or thr <= 0:
+    try:
+        thr = opts.threshold_px if threshold_px is None else float(threshold_px)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"threshold_px must be a number, got {threshold_px!r}") from None
+    if not math.isfinite(thr) or thr <= 0:
         raise InvalidInputError(f"threshold_px must be positive, got {threshold_px}")
     l2, l3, p2, p3 = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
     if initial is not None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import eigvalsh3
 from .types import DegenerateConfigurationError, Intrinsics, InvalidInputError, TooFewPairsError
 
 
@@ -85,7 +86,7 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
         dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
     n = len(dirs)
     S = dirs.T @ dirs if gram is None else gram
-    ev = np.linalg.eigvalsh(S) if gram_eig is None else gram_eig
+    ev = eigvalsh3(S) if gram_eig is None else gram_eig
     if ev[1] < 1e-12 * n:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines are parallel")
     # all lines through one point: the least-squares point p closest to every line solves Σ (I − d dᵀ) p = b
