@@ -26,7 +26,9 @@ class RefineResult:
     cost: float            #: ½ Σ r²
     n_residuals: int
     H: np.ndarray | None = None  #: JᵀJ of the last linearisation (at or next to the result), (p, p)
-    H_inv: np.ndarray | None = None  #: its inverse when the last step solved it undamped (else None), (p, p)
+    #: the inverse of H when it is known from an undamped solve (else None), (p, p); H and H_inv belong to the
+    #: last linearisation at which a step was solved: the result or the iterate before it
+    H_inv: np.ndarray | None = None
 
 
 class Problem:
@@ -145,8 +147,16 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
     rhs[:, 1:] = np.eye(p)
     solve = np.linalg.solve
     for it in range(1, max_iterations + 1):
-        H = JT @ JT.T
         grad = JT @ r
+        if H_inv is not None:
+            # after an accepted undamped step: H⁻¹ of the previous iterate predicts this step's decrease well
+            # (H changes by O(|δ|)); when that is negligible, stop without a new factorisation
+            delta = -(H_inv @ grad)
+            pred = -0.5 * float(grad @ delta)
+            if 0.0 <= pred <= tol * cost:
+                P, K = apply_step(P, K, delta, estimate_focal)
+                return RefineResult(P[:, :3], P[:, 3], K, it, max(cost - pred, 0.0), prob.m, H, H_inv)
+        H = JT @ JT.T
         diag = None
         improved = False
         for _ in range(12):
@@ -162,6 +172,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                     delta, H_inv = -solve(H + np.diag(lam * diag), grad), None
             except np.linalg.LinAlgError:
                 lam = max(lam, 1e-6) * 10.0
+                H_inv = None
                 continue
             # the model's decrease: −gᵀδ − ½ δᵀHδ, which is −½ gᵀδ for the undamped step
             gd = float(grad @ delta)
@@ -189,7 +200,6 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
             break
         rel = (cost - c2) / max(cost, 1e-300)
         P, K, cost = P2, K2, c2
-        H_inv = None  # H belongs to the previous pose
         lam = max(lam * 0.1, 1e-12)
         if rel < tol * 1e-3 or cost < 1e-24 or max(abs(v) for v in delta.tolist()) < 1e-14:
             break
