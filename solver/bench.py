@@ -194,24 +194,34 @@ def speed_rows(scenes: int, rng, out):
         r = fn(*args)
         return time.perf_counter() - t0, r
 
+    methods = (
+        ("ours", lambda pb: solve_pose(pb.lines_2d, pb.lines_3d, pb.K).rotation),
+        ("default", lambda pb: pl(pb, {"max_epipolar_error": 4.0})[0].R),
+        ("fast", lambda pb: pl(pb, {"max_epipolar_error": 4.0, "min_iterations": 10})[0].R),
+    )
     for label, outl in (("n=12, no wrong pairs", 0.0), ("n=20, 30 % wrong pairs", 0.3)):
         n = 12 if outl == 0 else 20
         probs = [random_problem(rng, n, 1.0, "general", outlier_ratio=outl, partial=False) for _ in range(scenes)]
-        t_ours, t_def, t_fast, ok_o, ok_d, ok_f = [], [], [], 0, 0, 0
-        for pb in probs:  # interleaved, so that machine load hits all three alike
-            dt, r = timed(solve_pose, pb.lines_2d, pb.lines_3d, pb.K)
-            t_ours.append(dt)
-            ok_o += rotation_angle_deg(r.rotation, pb.R) < 1.0
-            dt, (pose, _) = timed(pl, pb, {"max_epipolar_error": 4.0})
-            t_def.append(dt)
-            ok_d += rotation_angle_deg(pose.R, pb.R) < 1.0
-            dt, (pose, _) = timed(pl, pb, {"max_epipolar_error": 4.0, "min_iterations": 10})
-            t_fast.append(dt)
-            ok_f += rotation_angle_deg(pose.R, pb.R) < 1.0
-        mo, md, mf = (1e3 * np.median(x) for x in (t_ours, t_def, t_fast))
-        out(f"{label}: LinePose {mo:.3f} ms ({100 * ok_o / scenes:.0f} % ok) | PoseLib default {md:.3f} ms "
-            f"({100 * ok_d / scenes:.0f} % ok) -> ratio {mo / md:.3f} | PoseLib min_iterations=10 {mf:.3f} ms "
-            f"({100 * ok_f / scenes:.0f} % ok) -> ratio {mo / mf:.3f}")
+        times = {name: [] for name, _ in methods}
+        ok = {name: 0 for name, _ in methods}
+        # each method solves every scene in its own loop (a 4 ms PoseLib-default call between two of ours would
+        # evict the interpreter's caches and time that instead); rounds in rotated order, so that a burst of
+        # machine load hits every method alike; the median is over all (scene, round) times
+        for rnd in range(ROUNDS):
+            for name, fn in methods[rnd % 3:] + methods[:rnd % 3]:
+                for pb in probs:
+                    dt, R = timed(fn, pb)
+                    times[name].append(dt)
+                    if rnd == 0:
+                        ok[name] += rotation_angle_deg(R, pb.R) < 1.0
+        mo, md, mf = (1e3 * np.median(times[k]) for k in ("ours", "default", "fast"))
+        out(f"{label}: LinePose {mo:.3f} ms ({100 * ok['ours'] / scenes:.0f} % ok) | PoseLib default {md:.3f} ms "
+            f"({100 * ok['default'] / scenes:.0f} % ok) -> ratio {mo / md:.3f} | PoseLib min_iterations=10 "
+            f"{mf:.3f} ms ({100 * ok['fast'] / scenes:.0f} % ok) -> ratio {mo / mf:.3f}")
+
+
+#: timing rounds per method in the speed rows
+ROUNDS = 3
 
 
 def main(argv=None) -> int:

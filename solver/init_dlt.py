@@ -29,12 +29,19 @@ def dlt_pose(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = Fals
     np.multiply(X_rows - mu, 1.0 / s, out=Xh[:, :3])
     Xh[:, 3] = 1.0
     A = (n_rows[:, :, None] * Xh[:, None, :]).reshape(len(Xh), 12)
-    # null vector of A from the 12×12 normal matrix (cheaper than the SVD of A; the data are normalised)
-    ev, V = np.linalg.eigh(A.T @ A)
-    if ev[1] < 1e-14 * ev[-1]:
+    # the null vector of A with τ_z = 1: in the normalised frame τ is the camera-frame centroid of the points,
+    # whose depth is positive and of the order of their spread, so fixing it is well conditioned (and one
+    # 11×11 solve is cheaper than the 12×12 eigen-decomposition of AᵀA)
+    N = A.T @ A
+    try:
+        q = np.linalg.solve(N[:11, :11], -N[:11, 11])
+    except np.linalg.LinAlgError:
+        return None
+    p = q.tolist() + [1.0]
+    # a (near-)rank-deficient system (e.g. every direction in one plane) gives an exploding solution
+    if not max(map(abs, p)) < 1e6:
         return None
     # P = [M | τ] in the normalised frame: back to world units, M ← M / s, τ ← τ − M μ / s
-    p = V[:, 0].tolist()
     mx, my, mz = (float(v) for v in mu)
     rows = []
     for i in range(3):
