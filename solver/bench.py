@@ -205,23 +205,26 @@ def speed_rows(scenes: int, rng, out):
         times = {name: [] for name, _ in methods}
         ok = {name: 0 for name, _ in methods}
         # each method solves every scene in its own loop (a 4 ms PoseLib-default call between two of ours would
-        # evict the interpreter's caches and time that instead); rounds in rotated order, so that a burst of
-        # machine load hits every method alike; the median is over all (scene, round) times
+        # evict the interpreter's caches and time that instead), in rounds of rotated order; a method's figure
+        # is its median time over the scenes in its best round (a burst of load on this shared machine spoils a
+        # round, not the figure)
         for rnd in range(ROUNDS):
             for name, fn in methods[rnd % 3:] + methods[:rnd % 3]:
+                ts = []
                 for pb in probs:
                     dt, R = timed(fn, pb)
-                    times[name].append(dt)
+                    ts.append(dt)
                     if rnd == 0:
                         ok[name] += rotation_angle_deg(R, pb.R) < 1.0
-        mo, md, mf = (1e3 * np.median(times[k]) for k in ("ours", "default", "fast"))
+                times[name].append(np.median(ts))
+        mo, md, mf = (1e3 * min(times[k]) for k in ("ours", "default", "fast"))
         out(f"{label}: LinePose {mo:.3f} ms ({100 * ok['ours'] / scenes:.0f} % ok) | PoseLib default {md:.3f} ms "
             f"({100 * ok['default'] / scenes:.0f} % ok) -> ratio {mo / md:.3f} | PoseLib min_iterations=10 "
             f"{mf:.3f} ms ({100 * ok['fast'] / scenes:.0f} % ok) -> ratio {mo / mf:.3f}")
 
 
 #: timing rounds per method in the speed rows
-ROUNDS = 3
+ROUNDS = 5
 
 
 def main(argv=None) -> int:

@@ -30,9 +30,10 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def eigvalsh3(S: np.ndarray) -> tuple[float, float, float]:
     """Eigenvalues (ascending) of a symmetric positive semi-definite (3, 3) matrix, without LAPACK's call cost.
 
-    The largest comes from the trigonometric closed form (accurate: it is a stationary point of the formula even
-    when two eigenvalues coincide); the other two from the trace and det S = λ₀λ₁λ₂, so that a small eigenvalue is
-    accurate in absolute terms (~1e-16 · λ_max) — what rank tests need (parallel lines, coplanar points).
+    The largest comes from the trigonometric closed form, the other two from the trace and det S = λ₀λ₁λ₂, so that
+    the smallest (and a coinciding pair at the bottom) is exact in absolute terms (~1e-16 · λ_max) — what the rank
+    tests need (parallel lines: λ₁ ≈ λ₀ ≈ 0; coplanar points: λ₀ ≈ 0). Only a coinciding pair at the top is split
+    by up to ~1e-8 relative (acos near ±1), which the heuristic thresholds on it do not notice.
     """
     (s00, s01, s02), (_, s11, s12), (_, _, s22) = S.tolist()
     q = (s00 + s11 + s22) / 3.0

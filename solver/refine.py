@@ -46,9 +46,7 @@ class Problem:
         self.n_lines = n
         self.n_points = 0 if points_3d is None else len(points_3d)
         self.X = lines_3d.reshape(-1, 3)
-        self.a = np.repeat(lines_px[:, 0], 2)
-        self.b = np.repeat(lines_px[:, 1], 2)
-        self.c = np.repeat(lines_px[:, 2], 2)
+        self.lines_px = lines_px
         if self.n_points:
             self.Xp = np.asarray(points_3d, float)
             self.uvp = np.asarray(points_2d, float)
@@ -70,9 +68,11 @@ class Problem:
         n2 = 2 * self.n_lines
         XhT[:3, :n2] = self.X.T
         XhT[3] = 1.0
-        coef[0, :n2] = self.a
-        coef[1, :n2] = self.b * kappa
-        coef[2, :n2] = self.a * cx + self.b * cy + self.c
+        L = np.repeat(self.lines_px, 2, axis=0)          # one row per endpoint: (a, b, c)
+        coef[:, :n2] = L.T
+        if kappa != 1.0:
+            coef[1, :n2] *= kappa
+        coef[2, :n2] = L @ np.array([cx, cy, 1.0])
         if self.n_points:
             XhT[:3, n2:] = np.repeat(self.Xp, 2, axis=0).T
             coef[0, n2:] = np.tile([1.0, 0.0], self.n_points)

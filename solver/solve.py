@@ -223,7 +223,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         return solve_seed(l2, l3, K, initial, opts)
     check_counts(len(l2), len(p2), estimate_focal)
     D = _Data(l2, l3, p2, p3, K)
-    check_degenerate(l3, p3, D.lines_px, D.dirs, D.dir_gram, D.dir_eig)
+    check_degenerate(l3, p3, l2, D.lines_px, dirs=D.dirs, gram=D.dir_gram, gram_eig=D.dir_eig, scale=D.radius)
     rng = _LazyRng(opts.seed)
 
     if initial is not None:
@@ -270,7 +270,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
             best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), rr, True), None
             iters += it_r
     if best is None:
-        check_degenerate(l3, p3, D.lines_px)  # a degenerate configuration explains the failure best
+        check_degenerate(l3, p3, l2, D.lines_px)  # a degenerate configuration explains the failure best
         raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
                               "(check the pairs and the focal length)")
     _, R, t, Kf, lab, rr, _ = best
@@ -300,7 +300,7 @@ def _result(D: _Data, R, t, K, rr, line_in, point_in, iters, label, estimate_foc
     rms = (ssr / m) ** 0.5 if m else 0.0
     std = pose_std(R, t, rr.H, ssr, m_res, estimate_focal, rr.H_inv)
     if not math.isfinite(float(std["position_m"].sum())) and m_res > (7 if estimate_focal else 6):
-        check_degenerate(D.l3, D.p3, D.lines_px)
+        check_degenerate(D.l3, D.p3, D.l2, D.lines_px)
         raise DegenerateConfigurationError(
             "degenerate configuration: the pairs do not fix every degree of freedom of the pose "
             "(e.g. all lines in a plane through the camera, or too few independent directions)")

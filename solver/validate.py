@@ -72,12 +72,14 @@ def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
                                f"{n_lines} lines and {n_points} points")
 
 
-def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.ndarray,
+def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_2d: np.ndarray, lines_px: np.ndarray, *,
                      dirs: np.ndarray | None = None, gram: np.ndarray | None = None,
-                     gram_eig: np.ndarray | None = None) -> None:
+                     gram_eig: tuple[float, float, float] | None = None, scale: float | None = None) -> None:
     """Reject configurations that cannot fix a pose whatever the camera (DegenerateConfigurationError).
 
-    lines_3d (N, 2, 3), points_3d (M, 3), lines_px (N, 3) unit image lines, dirs (N, 3) unit world directions.
+    lines_3d (N, 2, 3), points_3d (M, 3), lines_2d (N, 2, 2) pixel endpoints, lines_px (N, 3) their unit lines;
+    optional (when already computed): dirs (N, 3) unit world directions, gram = dirsᵀ dirs (3, 3) and its
+    eigenvalues (ascending), scale = the size of the world points (m).
     """
     if len(points_3d):
         return
@@ -101,14 +103,15 @@ def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_px: np.n
                   c02 * b[0] + c12 * b[1] + c22 * b[2]]) / det
     v = p0 - p
     w = v - np.einsum("ij,ij->i", v, dirs)[:, None] * dirs
-    X = lines_3d.reshape(-1, 3)
-    scale = float(np.abs(X - X[0]).max()) or 1.0
+    if scale is None:
+        X = lines_3d.reshape(-1, 3)
+        scale = float(np.abs(X - X[0]).max()) or 1.0
     if float(np.einsum("ij,ij->i", w, w).max()) < (1e-6 * scale) ** 2:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines pass through one point")
-    # all image lines identical (every world line in one plane through the camera centre)
+    # all image lines identical (every world line in one plane through the camera centre): every endpoint lies
+    # on the first line, to 1e-3 px
     l0 = lines_px[0]
-    dev = lines_px - np.sign(lines_px @ l0)[:, None] * l0
-    if np.abs(dev[:, :2]).max() < 1e-6 and np.abs(dev[:, 2]).max() < 1e-3:
+    if float(np.abs(lines_2d.reshape(-1, 2) @ l0[:2] + l0[2]).max()) < 1e-3:
         raise DegenerateConfigurationError(
             "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
             "the camera centre)")

@@ -1,0 +1,88 @@
+"""The small numerical kernels behind the fast path: closed-form eigenvalues, polar rotation, LM's H⁻¹."""
+
+import numpy as np
+import pytest
+
+from solver.geometry import eigvalsh3, image_lines, polar_rotation
+from solver.refine import Problem, pose_std, refine
+from solver.synthetic import random_problem, random_rotation
+
+
+def _gram(kind, rng):
+    if kind == "general":
+        d = rng.normal(size=(12, 3))
+    elif kind == "parallel":      # rank 1 (with rounding-level noise)
+        d = np.outer(rng.normal(size=12), rng.normal(size=3)) + 1e-17 * rng.normal(size=(12, 3))
+    elif kind == "planar":        # rank 2
+        d = rng.normal(size=(12, 2)) @ rng.normal(size=(3, 2)).T
+    elif kind == "two-families":  # rank 2 with a repeated largest eigenvalue
+        B, _ = np.linalg.qr(rng.normal(size=(3, 2)))
+        d = np.concatenate([np.tile(B[:, 0], (6, 1)), np.tile(B[:, 1], (6, 1))])
+    elif kind == "axes":          # repeated eigenvalues of any order
+        d = np.eye(3)[rng.integers(0, 3, size=12)] * rng.normal(size=(12, 1))
+    else:                         # widely spread scales
+        d = rng.normal(size=(12, 3)) * [1.0, 1e-3, 1e-7]
+    return d.T @ d
+
+
+@pytest.mark.parametrize("kind", ["general", "parallel", "planar", "two-families", "axes", "scales"])
+def test_eigvalsh3_matches_lapack_in_absolute_terms(kind):
+    rng = np.random.default_rng(11)
+    for _ in range(500):
+        S = _gram(kind, rng)
+        ref = np.linalg.eigvalsh(S)
+        got = np.array(eigvalsh3(S))
+        assert np.all(np.diff(got) >= -1e-12 * ref[2])
+        # rank tests compare the small eigenvalues with ~1e-12 λ_max: they must be exact to far better than that;
+        # a coinciding pair at the top may be split by ~1e-8 relative (the thresholds on it are heuristics)
+        assert abs(got[0] - ref[0]) <= (1e-12 if kind in ("general", "axes") else 1e-13) * ref[2], (kind, got, ref)
+        if kind in ("parallel", "planar"):
+            assert abs(got[1] - ref[1]) <= 1e-13 * ref[2], (kind, got, ref)
+        assert np.abs(got - ref).max() <= 1e-7 * ref[2], (kind, got, ref)
+
+
+def test_eigvalsh3_edge_cases():
+    assert eigvalsh3(np.zeros((3, 3))) == (0.0, 0.0, 0.0)
+    assert np.allclose(eigvalsh3(2.0 * np.eye(3)), (2.0, 2.0, 2.0))
+
+
+def test_polar_rotation_is_the_closest_rotation():
+    rng = np.random.default_rng(12)
+    for _ in range(300):
+        M = rng.normal(size=(3, 3))
+        U, _, Vt = np.linalg.svd(M)
+        ref = U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+        R, tr = polar_rotation(M)
+        assert np.allclose(R, ref, atol=1e-9)
+        assert np.isclose(tr, np.trace(ref.T @ M), atol=1e-9)
+        assert np.allclose(R @ R.T, np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(R), 1.0)
+    R0 = random_rotation(rng)
+    R, tr = polar_rotation(2.5 * R0)
+    assert np.allclose(R, R0, atol=1e-12) and np.isclose(tr, 7.5)
+
+
+def test_refine_h_inv_is_the_inverse_of_its_h():
+    """RefineResult.H_inv (from the undamped solve) is H⁻¹, so the covariance does not depend on which is used."""
+    rng = np.random.default_rng(13)
+    for estimate_focal in (False, True):
+        for _ in range(20):
+            pb = random_problem(rng, 12, 1.0, "general")
+            prob = Problem(image_lines(pb.lines_2d), pb.lines_3d)
+            res = refine(prob, pb.R, pb.t, pb.K, estimate_focal=estimate_focal)
+            assert res.H_inv is not None
+            assert np.allclose(res.H_inv @ res.H, np.eye(len(res.H)), atol=1e-8)
+            a = pose_std(res.R, res.t, res.H, 30.0, 24, estimate_focal, res.H_inv)
+            b = pose_std(res.R, res.t, res.H, 30.0, 24, estimate_focal)
+            assert np.allclose(a["position_m"], b["position_m"], rtol=1e-8)
+            assert np.allclose(a["angles_deg"], b["angles_deg"], rtol=1e-8)
+
+
+def test_refine_matches_a_converged_reference():
+    """The early stop (predicted decrease ≤ 1e-5 of the cost) leaves the pose at the optimum to ~1e-4 σ."""
+    rng = np.random.default_rng(14)
+    for _ in range(30):
+        pb = random_problem(rng, 12, 1.0, "general")
+        prob = Problem(image_lines(pb.lines_2d), pb.lines_3d)
+        fast = refine(prob, pb.R, pb.t, pb.K)
+        ref = refine(prob, pb.R, pb.t, pb.K, max_iterations=100, tol=1e-15)
+        assert fast.cost <= ref.cost * (1 + 1e-5) + 1e-12
