@@ -9,6 +9,7 @@ Conventions as in :mod:`solver.types`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -215,16 +216,14 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
     """
     p = H.shape[0]
     dof = m - p
-    nan3 = np.full(3, np.nan)
     if dof <= 0:
-        return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
+        return _undetermined(estimate_focal)
+    if H_inv is None:
+        try:
+            H_inv = np.linalg.inv(H)
+        except np.linalg.LinAlgError:
+            return _undetermined(estimate_focal)
     s2 = ssr / dof
-    try:
-        cov = s2 * (np.linalg.inv(H) if H_inv is None else H_inv)
-        if not np.isfinite(cov).all() or (cov.diagonal() < 0).any():
-            raise np.linalg.LinAlgError
-    except np.linalg.LinAlgError:
-        return {"position_m": nan3, "angles_deg": nan3, "focal_px": np.nan if estimate_focal else None}
     # propagate to (C, ω, φ, κ) for the increments R ← exp([δ]×) R, t ← exp([δ]×) t + δt:
     # C = −Rᵀt gives dC/dδ = 0, dC/dδt = −Rᵀ; R_cw = Rᵀ gives dR_cw = −R_cw [δ]×, and the angles
     # ω = atan2(R21, R22), φ = −asin(R20), κ = atan2(R10, R00) of R_cw are differentiated analytically
@@ -247,6 +246,16 @@ def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, es
         [-d20[k] / cphi for k in range(3)] + [0.0, 0.0, 0.0],
         [(a00 * d10[k] - a10 * d00[k]) / wk for k in range(3)] + [0.0, 0.0, 0.0],
     ])
-    sd = np.sqrt(np.maximum(((D @ cov[:6, :6]) * D).sum(axis=1), 0.0))  # diag(D Σ Dᵀ)
-    return {"position_m": sd[:3], "angles_deg": np.degrees(sd[3:]),
-            "focal_px": float(np.sqrt(max(cov[6, 6], 0.0))) if estimate_focal else None}
+    var = (((D @ H_inv[:6, :6]) * D).sum(axis=1) * s2).tolist()     # diag(D Σ Dᵀ), Σ = s² H⁻¹
+    vf = s2 * float(H_inv[6, 6]) if estimate_focal else 0.0
+    if not (math.isfinite(sum(var) + vf) and min(var) >= 0.0 and vf >= 0.0):
+        return _undetermined(estimate_focal)   # a singular H: the pairs do not fix every direction of the pose
+    deg = 180.0 / math.pi
+    return {"position_m": np.array([var[0] ** 0.5, var[1] ** 0.5, var[2] ** 0.5]),
+            "angles_deg": np.array([deg * var[3] ** 0.5, deg * var[4] ** 0.5, deg * var[5] ** 0.5]),
+            "focal_px": vf ** 0.5 if estimate_focal else None}
+
+
+def _undetermined(estimate_focal: bool) -> dict:
+    return {"position_m": np.full(3, np.nan), "angles_deg": np.full(3, np.nan),
+            "focal_px": np.nan if estimate_focal else None}
