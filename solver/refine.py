@@ -187,13 +187,19 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                 continue
             P2, K2 = apply_step(P, K, delta, estimate_focal)
             # an undamped step is usually accepted: linearise at the trial point at once (its residuals are
-            # part of that), so that an accepted step costs one evaluation instead of two
-            if gauss_newton:
+            # part of that), so that an accepted step costs one evaluation instead of two; but a small undamped
+            # step is probably the last one: evaluate only its residuals (see below)
+            last = gauss_newton and pred <= 100.0 * tol * cost
+            if gauss_newton and not last:
                 r2, JT2 = prob.linearize_P(P2, K2, estimate_focal)
             else:
                 r2, JT2 = prob.residuals(P2[:, :3], P2[:, 3], K2), None
             c2 = 0.5 * float(r2 @ r2)
             if c2 <= cost:  # False for NaN
+                if last and abs((cost - c2) / pred - 1.0) <= 0.01:
+                    # the quadratic model predicted this step to 1 %: Gauss–Newton then converges at a rate
+                    # ≤ 0.01, so the next step would gain ≤ 1e-4 of this one's (≤ 1e-2 tol · cost): done
+                    return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv)
                 improved = True
                 break
             lam = max(lam, 1e-6) * 10.0
