@@ -30,6 +30,7 @@ class RefineResult:
     #: the inverse of H when it is known from an undamped solve (else None), (p, p); H and H_inv belong to the
     #: last linearisation at which a step was solved: the result or the iterate before it
     H_inv: np.ndarray | None = None
+    r: np.ndarray | None = None  #: the residuals (m,) at (R, t, K) when they were evaluated there (else None)
 
 
 class Problem:
@@ -199,19 +200,19 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                 if last and abs((cost - c2) / pred - 1.0) <= 0.01:
                     # the quadratic model predicted this step to 1 %: Gauss–Newton then converges at a rate
                     # ≤ 0.01, so the next step would gain ≤ 1e-4 of this one's (≤ 1e-2 tol · cost): done
-                    return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv)
+                    return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv, r2)
                 improved = True
                 break
             lam = max(lam, 1e-6) * 10.0
         if not improved:
             break
         rel = (cost - c2) / max(cost, 1e-300)
-        P, K, cost = P2, K2, c2
+        P, K, cost, r = P2, K2, c2, r2
         lam = max(lam * 0.1, 1e-12)
         if rel < tol * 1e-3 or cost < 1e-24 or max(abs(v) for v in delta.tolist()) < 1e-14:
             break
         r, JT = (r2, JT2) if JT2 is not None else prob.linearize_P(P, K, estimate_focal)
-    return RefineResult(P[:, :3], P[:, 3], K, it, cost, prob.m, H, H_inv)
+    return RefineResult(P[:, :3], P[:, 3], K, it, cost, prob.m, H, H_inv, r)
 
 
 def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool,

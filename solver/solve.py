@@ -72,11 +72,14 @@ class _Data:
         """Signed endpoint-to-line distances (N, 2) and point reprojection errors (M,), px (last call cached)."""
         key = self._err_key
         if key is None or key[0] is not R or key[1] is not t or key[2] != K:  # holds R, t: ids stay unique
-            r = self.problem().residuals(R, t, K)
-            d = r[:2 * self.n].reshape(self.n, 2)
-            pe = np.hypot(r[2 * self.n::2], r[2 * self.n + 1::2]) if self.m else np.zeros(0)
-            self._err_key, self._err = (R, t, K), (d, pe)
+            self.seed_errors(R, t, K, self.problem().residuals(R, t, K))
         return self._err
+
+    def seed_errors(self, R, t, K, r: np.ndarray) -> None:
+        """Cache the residuals (m,) of all pairs at (R, t, K), known from elsewhere, for :meth:`errors`."""
+        d = r[:2 * self.n].reshape(self.n, 2)
+        pe = np.hypot(r[2 * self.n::2], r[2 * self.n + 1::2]) if self.m else np.zeros(0)
+        self._err_key, self._err = (R, t, K), (d, pe)
 
     def problem(self, line_mask=None, point_mask=None) -> Problem:
         if line_mask is None and point_mask is None:
@@ -160,6 +163,8 @@ def _refine_starts(D: _Data, starts, estimate_focal, opts: SolveOptions, line_ma
             continue
         res = refine(prob, R, t, K, estimate_focal=estimate_focal, max_iterations=max_iterations)
         total_it += res.iterations
+        if res.r is not None and line_mask is None and point_mask is None:
+            D.seed_errors(res.R, res.t, res.K, res.r)
         if not _in_front(res.R, res.t, prob.X):
             continue
         if prob.n_points and not _in_front(res.R, res.t, prob.Xp):
