@@ -180,17 +180,21 @@ def depths(R: np.ndarray, t: np.ndarray, X: np.ndarray) -> np.ndarray:
     return np.asarray(X, dtype=float).reshape(-1, 3) @ R[2] + t[2]
 
 
-def image_lines(lines_2d: np.ndarray) -> np.ndarray:
+def image_lines(lines_2d: np.ndarray, d: np.ndarray | None = None, sq: np.ndarray | None = None) -> np.ndarray:
     """Homogeneous pixel lines (N, 3) through the endpoint pairs (N, 2, 2), scaled so that a² + b² = 1.
 
-    ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line.
+    ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line. ``d`` (N, 2) = end − start and
+    ``sq`` (N,) = |d|² may be passed when already known.
     """
     x1, y1, x2, y2 = lines_2d.reshape(-1, 4).T
+    if d is None:
+        d = lines_2d[:, 1] - lines_2d[:, 0]
+        sq = np.einsum("ij,ij->i", d, d)
     L = np.empty((len(lines_2d), 3))
-    np.subtract(y1, y2, out=L[:, 0])
-    np.subtract(x2, x1, out=L[:, 1])
+    np.negative(d[:, 1], out=L[:, 0])        # a = y1 − y2
+    L[:, 1] = d[:, 0]                        # b = x2 − x1
     np.subtract(x1 * y2, x2 * y1, out=L[:, 2])
-    L /= np.hypot(L[:, 0], L[:, 1])[:, None]
+    L /= np.sqrt(sq)[:, None]
     return L
 
 
@@ -200,7 +204,8 @@ def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:
     A camera-frame point x_c lies on the plane iff ``n @ x_c = 0`` (n = Kᵀ l).
     """
     n = lines_px @ K.K
-    return n / np.linalg.norm(n, axis=1, keepdims=True)
+    n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    return n
 
 
 def pair_rms(d: np.ndarray) -> np.ndarray:

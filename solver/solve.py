@@ -32,7 +32,7 @@ from .types import (
     PoseResult,
     SolveOptions,
 )
-from .validate import check_counts, check_degenerate, check_inputs
+from .validate import Checked, check_counts, check_degenerate, check_inputs
 
 METHODS = ("auto", "seed")
 _DEFAULTS = SolveOptions()
@@ -41,13 +41,13 @@ _DEFAULTS = SolveOptions()
 class _Data:
     """Everything derived once from the inputs."""
 
-    def __init__(self, l2, l3, p2, p3, K: Intrinsics):
+    def __init__(self, checked: Checked, K: Intrinsics):
+        l2, l3, p2, p3 = checked[:4]
         self.l2, self.l3, self.p2, self.p3, self.K = l2, l3, p2, p3, K
         self.n, self.m = len(l2), len(p2)
-        self.lines_px = image_lines(l2)
+        self.lines_px = image_lines(l2, checked.d2, checked.sq2)
         self.normals = plane_normals(self.lines_px, K)
-        d = l3[:, 1] - l3[:, 0]
-        self.dirs = d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
+        self.dirs = checked.d3 / np.sqrt(checked.sq3)[:, None]
         if self.m:
             K_inv = np.array([[1.0 / K.fx, 0.0, -K.cx / K.fx], [0.0, 1.0 / K.fy, -K.cy / K.fy], [0.0, 0.0, 1.0]])
             self.pnormals = point_normals(p2, K_inv)
@@ -211,7 +211,8 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         raise InvalidInputError(f"threshold_px must be a number, got {threshold_px!r}") from None
     if not math.isfinite(thr) or thr <= 0:
         raise InvalidInputError(f"threshold_px must be positive, got {threshold_px}")
-    l2, l3, p2, p3 = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
+    checked = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
+    l2, l3, p2, p3 = checked[:4]
     if initial is not None:
         try:
             R0 = np.asarray(initial[0], dtype=float).reshape(3, 3)
@@ -227,7 +228,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
         from .seed import solve_seed
         return solve_seed(l2, l3, K, initial, opts)
     check_counts(len(l2), len(p2), estimate_focal)
-    D = _Data(l2, l3, p2, p3, K)
+    D = _Data(checked, K)
     check_degenerate(l3, p3, l2, D.lines_px, dirs=D.dirs, gram=D.dir_gram, gram_eig=D.dir_eig, scale=D.radius)
     rng = _LazyRng(opts.seed)
 

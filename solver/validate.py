@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .geometry import eigvalsh3
@@ -28,8 +30,21 @@ def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
     return a
 
 
-def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
-    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3)."""
+class Checked(NamedTuple):
+    """Validated inputs, and the segment vectors the checks computed (reused by the solver)."""
+
+    lines_2d: np.ndarray   #: (N, 2, 2)
+    lines_3d: np.ndarray   #: (N, 2, 3)
+    points_2d: np.ndarray  #: (M, 2)
+    points_3d: np.ndarray  #: (M, 3)
+    d2: np.ndarray         #: (N, 2) image segment vectors (end − start), px
+    sq2: np.ndarray        #: (N,) their squared lengths
+    d3: np.ndarray         #: (N, 3) world segment vectors, m
+    sq3: np.ndarray        #: (N,) their squared lengths
+
+
+def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d) -> Checked:
+    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3) (and the segment vectors, see :class:`Checked`)."""
     if not isinstance(K, Intrinsics):
         raise InvalidInputError(f"K must be a solver.Intrinsics, got {type(K).__name__}")
     l2 = as_array(lines_2d, (2, 2), "lines_2d")
@@ -45,11 +60,11 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
         p3 = as_array(points_3d, (3,), "points_3d")
     if len(p2) != len(p3):
         raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
+    d2 = l2[:, 1] - l2[:, 0]
+    d3 = l3[:, 1] - l3[:, 0]
+    sq2 = np.einsum("ij,ij->i", d2, d2)
+    sq3 = np.einsum("ij,ij->i", d3, d3)
     if len(l2):
-        d2 = l2[:, 1] - l2[:, 0]
-        d3 = l3[:, 1] - l3[:, 0]
-        sq2 = np.einsum("ij,ij->i", d2, d2)
-        sq3 = np.einsum("ij,ij->i", d3, d3)
         if sq2.min() < 1e-12:
             raise InvalidInputError(f"{int(np.sum(sq2 < 1e-12))} image line(s) have zero length "
                                     f"(first: pair {int(np.argmax(sq2 < 1e-12))})")
@@ -57,7 +72,7 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d):
         if sq3.min() < tiny:
             raise InvalidInputError(f"{int(np.sum(sq3 < tiny))} world line(s) have zero length "
                                     f"(first: pair {int(np.argmax(sq3 < tiny))})")
-    return l2, l3, p2, p3
+    return Checked(l2, l3, p2, p3, d2, sq2, d3, sq3)
 
 
 def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
