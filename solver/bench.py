@@ -80,13 +80,25 @@ def accuracy_rows(scenes: int, rng, out):
     out(_fmt_row("n=12 σ=1 partial edges rot (deg)", np.median(er), np.median(mr), f"{100 * ok / scenes:.1f} %"))
 
 
+def _plane_tilt_deg(pb) -> float:
+    """Angle (deg) between a coplanar scene's plane normal and the line of sight to its points' centroid."""
+    Xc = pb.lines_3d.reshape(-1, 3) @ pb.R.T + pb.t
+    c = Xc.mean(axis=0)
+    nrm = np.linalg.svd(Xc - c)[2][2]
+    return float(np.degrees(np.arccos(min(1.0, abs(nrm @ c) / np.linalg.norm(c)))))
+
+
 def coplanar_rows(scenes: int, rng, out):
     out("\n## Coplanar scenes (σ 1 px): success = rotation error < 1° ; 'at ML' = same minimum as from the truth")
-    out(f"{'case':<34} {'success':>9} {'ML succ.':>9} {'at ML':>7} {'behind':>7} {'med ratio':>9}")
+    out("   'where ML ok' = our success over the scenes whose ML optimum itself is < 1° off; 'ML fails by tilt' =")
+    out("   the ML optimum's failures among scenes whose plane faces the camera within 30° / more obliquely")
+    out(f"{'case':<26} {'success':>8} {'ML succ.':>9} {'where ML ok':>12} {'at ML':>7} {'behind':>7} "
+        f"{'med ratio':>9}  ML fails by tilt <30° / ≥30°")
     for kind in ("coplanar", "coplanar-grid"):
         for n in (6, 12):
-            ok = okm = at = behind = 0
+            ok = okm = ok_where = at = behind = 0
             er, mr = [], []
+            fail_by_tilt = {True: [0, 0], False: [0, 0]}   # tilt < 30°: [ML failures, scenes]
             for _ in range(scenes):
                 pb = random_problem(rng, n, 1.0, kind, partial=False)
                 res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
@@ -97,10 +109,16 @@ def coplanar_rows(scenes: int, rng, out):
                 behind += bool(np.any(X @ res.rotation[2] + res.translation[2] <= 0))
                 ok += a < 1.0
                 okm += am < 1.0
+                ok_where += am < 1.0 and a < 1.0
                 at += rotation_angle_deg(res.rotation, ml.R) < 1e-3
                 er.append(a), mr.append(am)
-            out(f"{kind + f' n={n}':<34} {100 * ok / scenes:>8.1f}% {100 * okm / scenes:>8.1f}% "
-                f"{100 * at / scenes:>6.1f}% {behind:>7d} {np.median(er) / np.median(mr):>9.3f}")
+                bucket = fail_by_tilt[_plane_tilt_deg(pb) < 30.0]
+                bucket[0] += am >= 1.0
+                bucket[1] += 1
+            lo, hi = fail_by_tilt[True], fail_by_tilt[False]
+            out(f"{kind + f' n={n}':<26} {100 * ok / scenes:>7.1f}% {100 * okm / scenes:>8.1f}% "
+                f"{100 * ok_where / max(okm, 1):>11.1f}% {100 * at / scenes:>6.1f}% {behind:>7d} "
+                f"{np.median(er) / np.median(mr):>9.3f}  {lo[0]}/{lo[1]} / {hi[0]}/{hi[1]}")
 
 
 def outlier_rows(scenes: int, rng, out):

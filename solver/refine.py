@@ -144,15 +144,17 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
     cost = 0.5 * float(r @ r)
     it = 0
     H = H_inv = None
+    model_ok = False       # the last accepted step decreased the cost as its quadratic model predicted (±10 %)
     p = JT.shape[0]
     rhs = np.empty((p, p + 1))            # [g | I]: an undamped solve also gives H⁻¹ (for the covariance)
     rhs[:, 1:] = np.eye(p)
     solve = np.linalg.solve
     for it in range(1, max_iterations + 1):
         grad = JT @ r
-        if H_inv is not None:
-            # after an accepted undamped step: H⁻¹ of the previous iterate predicts this step's decrease well
-            # (H changes by O(|δ|)); when that is negligible, stop without a new factorisation
+        if H_inv is not None and model_ok:
+            # after an undamped step that went as its quadratic model predicted, H⁻¹ of the previous iterate
+            # predicts this step well (H changes by O(|δ|)); when its decrease is negligible, take it and stop
+            # without a new factorisation
             delta = -(H_inv @ grad)
             pred = -0.5 * float(grad @ delta)
             if 0.0 <= pred <= tol * cost:
@@ -179,8 +181,10 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
             # the model's decrease: −gᵀδ − ½ δᵀHδ, which is −½ gᵀδ for the undamped step
             gd = float(grad @ delta)
             pred = -0.5 * gd if gauss_newton else -gd - 0.5 * float(delta @ (H @ delta))
-            if 0.0 <= pred <= tol * cost and lam < 1e-3:
-                # converged: the remaining decrease is negligible; take the (tiny) step and stop
+            if 0.0 <= pred <= tol * cost and lam < 1e-3 and (model_ok or it == 1 or pred <= 1e-2 * tol * cost):
+                # converged: the remaining decrease is negligible; take the (tiny) step and stop. After a step
+                # that gained much less than predicted, Gauss–Newton is converging only linearly and its
+                # prediction understates what is left: then only a 100× smaller prediction counts
                 P, K = apply_step(P, K, delta, estimate_focal)
                 return RefineResult(P[:, :3], P[:, 3], K, it, max(cost - pred, 0.0), prob.m, H, H_inv)
             if estimate_focal and K.fx + float(delta[6]) <= 0.0:
@@ -197,9 +201,10 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                 r2, JT2 = prob.residuals(P2[:, :3], P2[:, 3], K2), None
             c2 = 0.5 * float(r2 @ r2)
             if c2 <= cost:  # False for NaN
-                if last and abs((cost - c2) / pred - 1.0) <= 0.01:
-                    # the quadratic model predicted this step to 1 %: Gauss–Newton then converges at a rate
-                    # ≤ 0.01, so the next step would gain ≤ 1e-4 of this one's (≤ 1e-2 tol · cost): done
+                model_ok = gauss_newton and abs((cost - c2) / pred - 1.0) <= 0.1
+                if last and abs((cost - c2) / pred - 1.0) <= 0.001:
+                    # the quadratic model predicted this step to 0.1 %: Gauss–Newton then converges at a rate
+                    # ≤ 1e-3, so the next step would gain ≤ 1e-6 of this one's (≤ 1e-4 tol · cost): done
                     return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv, r2)
                 improved = True
                 break
