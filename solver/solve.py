@@ -285,7 +285,7 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
 
 def _fits_all(D: _Data, best, thr) -> bool:
     d, pe = D.errors(*best[1:4])
-    return bool(np.einsum("ij,ij->i", d, d).max() <= 2.0 * thr * thr) and (not D.m or bool(pe.max() <= thr))
+    return bool(np.einsum("ij,ij->i", d, d).max(initial=0.0) <= 2.0 * thr * thr) and bool(pe.max(initial=0.0) <= thr)
 
 
 def _result(D: _Data, R, t, K, rr, line_in, point_in, iters, label, estimate_focal) -> PoseResult:

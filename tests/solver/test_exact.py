@@ -52,6 +52,19 @@ def test_points_join_the_solve():
     _check(res, pb)
 
 
+@pytest.mark.parametrize("robust", [True, False])
+def test_point_pairs_alone(robust):
+    """No line pairs at all: 8 clicked vertices fix the pose (and the per-pair outputs are empty)."""
+    pb = random_problem(np.random.default_rng(4), 4, 0.0, "general", n_points=8)
+    res = solve_pose(np.zeros((0, 2, 2)), np.zeros((0, 2, 3)), pb.K, points_2d=pb.points_2d,
+                     points_3d=pb.points_3d, robust=robust)
+    assert rotation_angle_deg(res.rotation, pb.R) < 1e-8
+    assert np.allclose(res.translation, pb.t, atol=1e-7)
+    assert res.residuals_px.shape == (0,) and res.inliers.shape == (0,)
+    assert res.point_inliers.all() and np.all(res.point_residuals_px < 1e-5)
+    assert np.all(np.isfinite(res.std["position_m"]))
+
+
 def test_endpoint_order_and_partial_edges_do_not_matter():
     rng = np.random.default_rng(11)
     pb = random_problem(rng, 8, 0.0, "general", partial=True)
