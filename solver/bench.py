@@ -4,11 +4,14 @@ Rows (synthetic protocol of :mod:`solver.synthetic`, ≥ 200 scenes per row by d
 
 - general scenes n = 4 (σ 0.5 px), 6, 12, 30 (σ 1 px): median rotation / centre error vs the "ML optimum" (the same
   cost refined from the TRUE pose), success = rotation error < 1°;
-- coplanar scenes (random lines, and two families of parallel lines) n = 6, 12: success, mirrored/behind poses;
+- coplanar scenes (random lines, and two families of parallel lines) n = 6, 12: success, mirrored/behind poses,
+  success where the ML optimum itself succeeds, and the ML optimum's failures by plane tilt;
 - n = 20 with 30 % wrong pairs: success, error vs the ML optimum on the true inliers;
 - ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free;
 - the seed paper's Table 2 starts: default method and ``method="seed"`` (success, iterations, time);
-- speed vs PoseLib's ``estimate_absolute_pose_pnpl`` (if installed; lines only, ``max_epipolar_error`` 4 px).
+- speed vs PoseLib's ``estimate_absolute_pose_pnpl`` (if installed; lines only, ``max_epipolar_error`` 4 px):
+  each method solves all scenes in its own loop, in 5 rounds of rotated order; its figure is the median over the
+  scenes of its best round.
 
 PoseLib and the benchmark itself are not runtime dependencies of LinePose.
 """
@@ -188,7 +191,7 @@ def table2_rows(scenes: int, seed_scenes: int, rng, out):
         rows.append(sp)
         out(f"{name:<8} {100 * okd / scenes:>12.1f}% {1e3 * np.median(td):>10.3f} {100 * oks / seed_scenes:>9.1f}% "
             f"{int(np.median(its)):>10d} {100 * conv / seed_scenes:>9.0f}% {np.median(ts):>8.3f} "
-            f"{np.median(rs):>9.3f} {np.median(ps):>10.3f} {sp:>8.0f}×")
+            f"{np.median(rs):>9.3f} {np.median(ps):>10.3g} {sp:>8.0f}×")
     return rows
 
 
