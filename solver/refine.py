@@ -39,7 +39,8 @@ class Problem:
     Row k has a world point X_k and coefficients (a_k, b_k, c_k): with x_c = R X_k + t and (x, y) = x_c[:2] / z,
     ``r_k = f · (a_k x + κ b_k y) + c_k`` where f = fx and κ = fy / fx. A line pair gives two rows (its endpoints,
     with the unit image line (a, b, c): c_k = a cx + b cy + c), a point pair two rows (u: a = 1, b = 0,
-    c = cx − u; v: a = 0, b = 1, c = cy − v). The arrays are stored transposed (3, m) for speed.
+    c = cx − u; v: a = 0, b = 1, c = cy − v). Stored transposed for speed: the homogeneous world points XhT
+    (4, m) and the rows (a, κ b, c + principal point terms) as ra, rb, rc (m,).
     """
 
     def __init__(self, lines_px: np.ndarray, lines_3d: np.ndarray, points_2d: np.ndarray | None = None,
@@ -137,7 +138,13 @@ def apply_step(P, K, delta, estimate_focal):
 
 def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estimate_focal: bool = False,
            max_iterations: int = 50, tol: float = 1e-5) -> RefineResult:
-    """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start)."""
+    """Levenberg–Marquardt from (R, t, K); returns the refined pose (never worse than the start).
+
+    Undamped (Gauss–Newton) steps are tried first and damping grows only when a step fails. It stops when the
+    predicted decrease of the next step is ≤ ``tol`` × cost (trusted only after a step that went as predicted;
+    after a poorly predicted one GN converges linearly and only a 100× smaller prediction counts), or after a
+    small step predicted to 0.1 % (GN then converges at a rate ≤ 1e-3), or at ``max_iterations``.
+    """
     lam = 1e-6
     P = np.column_stack((R, t))
     r, JT = prob.linearize_P(P, K, estimate_focal)
