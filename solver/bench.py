@@ -4,8 +4,9 @@ Rows (synthetic protocol of :mod:`solver.synthetic`, ≥ 200 scenes per row by d
 
 - general scenes n = 4 (σ 0.5 px), 6, 12, 30 (σ 1 px): median rotation / centre error vs the "ML optimum" (the same
   cost refined from the TRUE pose), success = rotation error < 1°;
-- coplanar scenes (random lines, and two families of parallel lines) n = 6, 12: success, mirrored/behind poses,
-  success where the ML optimum itself succeeds, and the ML optimum's failures by plane tilt;
+- coplanar scenes (random lines, and two families of parallel lines) and non-coplanar scenes of three / two
+  families of parallel lines, n = 6, 12: success, mirrored/behind poses, success where the ML optimum itself
+  succeeds, and (coplanar) the ML optimum's failures by plane tilt;
 - n = 20 with 30 % wrong pairs: success, error vs the ML optimum on the true inliers;
 - ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free;
 - the seed paper's Table 2 starts: default method and ``method="seed"`` (success, iterations, time);
@@ -92,12 +93,13 @@ def _plane_tilt_deg(pb) -> float:
 
 
 def coplanar_rows(scenes: int, rng, out):
-    out("\n## Coplanar scenes (σ 1 px): success = rotation error < 1° ; 'at ML' = same minimum as from the truth")
+    out("\n## Coplanar and parallel-family scenes (σ 1 px): success = rotation error < 1° ; 'at ML' = same minimum as"
+        " from the truth")
     out("   'where ML ok' = our success over the scenes whose ML optimum itself is < 1° off; 'ML fails by tilt' =")
     out("   the ML optimum's failures among scenes whose plane faces the camera within 30° / more obliquely")
     out(f"{'case':<26} {'success':>8} {'ML succ.':>9} {'where ML ok':>12} {'at ML':>7} {'behind':>7} "
         f"{'med ratio':>9}  ML fails by tilt <30° / ≥30°")
-    for kind in ("coplanar", "coplanar-grid"):
+    for kind in ("coplanar", "coplanar-grid", "parallel3", "parallel2"):
         for n in (6, 12):
             ok = okm = ok_where = at = behind = 0
             er, mr = [], []
@@ -115,13 +117,15 @@ def coplanar_rows(scenes: int, rng, out):
                 ok_where += am < 1.0 and a < 1.0
                 at += rotation_angle_deg(res.rotation, ml.R) < 1e-3
                 er.append(a), mr.append(am)
-                bucket = fail_by_tilt[_plane_tilt_deg(pb) < 30.0]
-                bucket[0] += am >= 1.0
-                bucket[1] += 1
+                if kind.startswith("coplanar"):
+                    bucket = fail_by_tilt[_plane_tilt_deg(pb) < 30.0]
+                    bucket[0] += am >= 1.0
+                    bucket[1] += 1
             lo, hi = fail_by_tilt[True], fail_by_tilt[False]
+            tilt = f"{lo[0]}/{lo[1]} / {hi[0]}/{hi[1]}" if kind.startswith("coplanar") else "(not planar)"
             out(f"{kind + f' n={n}':<26} {100 * ok / scenes:>7.1f}% {100 * okm / scenes:>8.1f}% "
                 f"{100 * ok_where / max(okm, 1):>11.1f}% {100 * at / scenes:>6.1f}% {behind:>7d} "
-                f"{np.median(er) / np.median(mr):>9.3f}  {lo[0]}/{lo[1]} / {hi[0]}/{hi[1]}")
+                f"{np.median(er) / np.median(mr):>9.3f}  {tilt}")
 
 
 def outlier_rows(scenes: int, rng, out):
