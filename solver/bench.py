@@ -25,7 +25,14 @@ import time
 import numpy as np
 
 from . import SolveOptions, solve_pose
-from .geometry import camera_center, image_lines, opk_from_rotation, rotation_angle_deg, rotation_from_opk
+from .geometry import (
+    camera_center,
+    image_lines,
+    opk_from_rotation,
+    project_points,
+    rotation_angle_deg,
+    rotation_from_opk,
+)
 from .refine import Problem, refine
 from .synthetic import random_problem
 
@@ -92,17 +99,30 @@ def _plane_tilt_deg(pb) -> float:
     return float(np.degrees(np.arccos(min(1.0, abs(nrm @ c) / np.linalg.norm(c)))))
 
 
+def _crb_success(pb, mc, samples: int = 4000) -> float:
+    """P(rotation error < 1°) for an efficient estimator: the Cramér–Rao covariance σ² (JᵀJ)⁻¹ of the rotation at
+    the true pose (J from the noise-free image lines), sampled."""
+    clean = project_points(pb.R, pb.t, pb.K, pb.lines_3d).reshape(-1, 2, 2)
+    r, JT = Problem(image_lines(clean), pb.lines_3d).linearize(pb.R, pb.t, pb.K, False)
+    S = pb.sigma ** 2 * np.linalg.inv(JT @ JT.T)[:3, :3]
+    z = mc.multivariate_normal(np.zeros(3), S, size=samples)
+    return float(np.mean(np.degrees(np.sqrt(np.einsum("ij,ij->i", z, z))) < 1.0))
+
+
 def coplanar_rows(scenes: int, rng, out):
     out("\n## Coplanar and parallel-family scenes (σ 1 px): success = rotation error < 1° ; 'at ML' = same minimum as"
         " from the truth")
-    out("   'where ML ok' = our success over the scenes whose ML optimum itself is < 1° off; 'ML fails by tilt' =")
-    out("   the ML optimum's failures among scenes whose plane faces the camera within 30° / more obliquely")
-    out(f"{'case':<26} {'success':>8} {'ML succ.':>9} {'where ML ok':>12} {'at ML':>7} {'behind':>7} "
+    out("   'CRB' = the success an efficient estimator would have: P(error < 1°) under the Cramér–Rao covariance at")
+    out("   the true pose; 'where ML ok' = our success over the scenes whose ML optimum itself is < 1° off;")
+    out("   'ML fails by tilt' = the ML optimum's failures among scenes whose plane faces the camera within 30° / more")
+    out("   obliquely")
+    out(f"{'case':<22} {'success':>8} {'ML succ.':>9} {'CRB':>7} {'where ML ok':>12} {'at ML':>7} {'behind':>7} "
         f"{'med ratio':>9}  ML fails by tilt <30° / ≥30°")
+    mc = np.random.default_rng(7)   # the CRB's samples: not drawn from the scene generator's stream
     for kind in ("coplanar", "coplanar-grid", "parallel3", "parallel2"):
         for n in (6, 12):
             ok = okm = ok_where = at = behind = 0
-            er, mr = [], []
+            er, mr, crb = [], [], []
             fail_by_tilt = {True: [0, 0], False: [0, 0]}   # tilt < 30°: [ML failures, scenes]
             for _ in range(scenes):
                 pb = random_problem(rng, n, 1.0, kind, partial=False)
@@ -117,14 +137,16 @@ def coplanar_rows(scenes: int, rng, out):
                 ok_where += am < 1.0 and a < 1.0
                 at += rotation_angle_deg(res.rotation, ml.R) < 1e-3
                 er.append(a), mr.append(am)
+                crb.append(_crb_success(pb, mc))
                 if kind.startswith("coplanar"):
                     bucket = fail_by_tilt[_plane_tilt_deg(pb) < 30.0]
                     bucket[0] += am >= 1.0
                     bucket[1] += 1
             lo, hi = fail_by_tilt[True], fail_by_tilt[False]
             tilt = f"{lo[0]}/{lo[1]} / {hi[0]}/{hi[1]}" if kind.startswith("coplanar") else "(not planar)"
-            out(f"{kind + f' n={n}':<26} {100 * ok / scenes:>7.1f}% {100 * okm / scenes:>8.1f}% "
-                f"{100 * ok_where / max(okm, 1):>11.1f}% {100 * at / scenes:>6.1f}% {behind:>7d} "
+            out(f"{kind + f' n={n}':<22} {100 * ok / scenes:>7.1f}% {100 * okm / scenes:>8.1f}% "
+                f"{100 * np.mean(crb):>6.1f}% {100 * ok_where / max(okm, 1):>11.1f}% {100 * at / scenes:>6.1f}% "
+                f"{behind:>7d} "
                 f"{np.median(er) / np.median(mr):>9.3f}  {tilt}")
 
 
