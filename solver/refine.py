@@ -201,7 +201,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
             # an undamped step is usually accepted: linearise at the trial point at once (its residuals are
             # part of that), so that an accepted step costs one evaluation instead of two; but a small undamped
             # step is probably the last one: evaluate only its residuals (see below)
-            last = gauss_newton and pred <= 1000.0 * tol * cost
+            last = gauss_newton and pred <= 100.0 * tol * cost
             if gauss_newton and not last:
                 r2, JT2 = prob.linearize_P(P2, K2, estimate_focal)
             else:
@@ -211,7 +211,7 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                 model_ok = gauss_newton and abs((cost - c2) / pred - 1.0) <= 0.1
                 if last and abs((cost - c2) / pred - 1.0) <= 0.001:
                     # the quadratic model predicted this step to 0.1 %: Gauss–Newton then converges at a rate
-                    # ≤ 1e-3, so the next step would gain ≤ 1e-6 of this one's (≤ 1e-3 tol · cost): done
+                    # ≤ 1e-3, so the next step would gain ≤ 1e-6 of this one's (≤ 1e-4 tol · cost): done
                     return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv, r2)
                 improved = True
                 break
