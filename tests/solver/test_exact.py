@@ -97,3 +97,18 @@ def test_noisy_solution_matches_ml_optimum_and_reports_std():
         # the 1-σ is of the right size: the actual error is rarely above 5 σ
         err = np.abs(res.camera_center - camera_center(pb.R, pb.t))
         assert np.all(err < 6 * res.std["position_m"])
+
+
+@pytest.mark.parametrize("kind", ["coplanar", "coplanar-grid", "parallel2", "general"])
+def test_noisy_solves_reach_the_ml_minimum(kind):
+    """With σ = 1 px and 6 lines, the default solve lands on the minimum that the same cost reaches from the TRUE
+    pose (to 1e-3°): the early stops of the LM must not leave it short in flat, ill-conditioned valleys."""
+    from solver.geometry import image_lines
+    from solver.refine import Problem, refine
+    rng = np.random.default_rng({"coplanar": 21, "coplanar-grid": 22, "parallel2": 23, "general": 24}[kind])
+    for _ in range(150):
+        pb = random_problem(rng, 6, 1.0, kind, partial=False)
+        res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K)
+        ml = refine(Problem(image_lines(pb.lines_2d), pb.lines_3d), pb.R, pb.t, pb.K, max_iterations=200, tol=1e-15)
+        if rotation_angle_deg(ml.R, pb.R) < 1.0:
+            assert rotation_angle_deg(res.rotation, ml.R) < 1e-3
