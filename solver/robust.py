@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import depths, project_points
+from .geometry import depths, plane_normals, project_points
 from .minimal import p3l
 from .refine import refine
 from .types import Intrinsics
@@ -55,7 +55,9 @@ def _samples(rng, n, k, B):
 
 def _hyp_p3l(D, K, rng, B):
     S = _samples(rng, D.n, 3, B)
-    R, t, _ = p3l(D.normals[S], D.dirs[S], D.l3[S, 0], rng)
+    # the interpretation-plane normals depend on the focal length: D's are those of D.K
+    normals = D.normals if K == D.K else plane_normals(D.lines_px, K)
+    R, t, _ = p3l(normals[S], D.dirs[S], D.l3[S, 0], rng)
     return R, t, None
 
 
@@ -83,7 +85,8 @@ def _hyp_dlt6(D, K, rng, B):
     dfix = np.sign(np.linalg.det(U @ Vt2))
     U[:, :, 2] *= dfix[:, None]
     R = U @ Vt2
-    t = tau / sv.mean(axis=1)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):  # degenerate samples: dropped below
+        t = tau / sv.mean(axis=1)[:, None]
     ok = np.isfinite(g) & (g > 0) & np.all(np.isfinite(R), axis=(1, 2))
     return R[ok], t[ok], K.fx * g[ok]
 
@@ -104,38 +107,33 @@ def _hyp_planar4(D, K, rng, B):
     return np.array(Rs), np.array(ts), np.array(fs)
 
 
+#: starting-focal factors at which P3L is also sampled when the focal length is estimated (see :func:`ransac`)
+FOCAL_SWEEP = (1.0, 0.8, 1.25, 0.64, 1.56)
+
+
 def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=None):
-    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations, RefineResult) or None."""
-    if estimate_focal:
-        k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
-    else:
-        k, gen = 3, _hyp_p3l
-    if D.n < k + 1:
-        return None
+    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations, RefineResult) or None.
+
+    With ``estimate_focal`` the focal-free minimal samples (6-pair DLT, or 4-pair homography on a plane) need
+    many pairs and fail on families of parallel lines; P3L is sampled too, at a few focal lengths around the
+    start (``FOCAL_SWEEP``), and every candidate is refined with the focal length free.
+    """
     cands: list = []   # (score, R, t, K, inliers) of the best hypotheses seen
     if prior is not None:
         R0, t0, K0 = prior[1:4]
         sc, inl = score_hypotheses(R0[None], t0[None], K0, D.lines_px, D.l3, thr)
         cands.append((float(sc[0]), R0, t0, K0, inl[0]))
-    drawn = 0
-    needed = opts.ransac_max_samples
-    log_fail = np.log(1.0 - opts.ransac_confidence)
-    while drawn < min(needed, opts.ransac_max_samples):
-        B = opts.ransac_batch
-        R, t, f = gen(D, K, rng, B)
-        drawn += B
-        if len(R) == 0:
-            continue
-        sc, inl = score_hypotheses(R, t, K, D.lines_px, D.l3, thr, f)
-        for i in np.argsort(sc)[:_TOP]:
-            cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i]))
-        cands = _distinct_best(cands)
-        w = cands[0][4].mean()
-        if w >= 1.0:
-            break
-        if w > 0:
-            p = w ** k
-            needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
+    if estimate_focal:
+        k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
+        if D.n >= k + 1:
+            cands += _sample(D, K, thr, k, gen, opts, rng, opts.ransac_max_samples)
+        if D.n >= 4:
+            for factor in FOCAL_SWEEP:
+                cands += _sample(D, K.with_focal(K.fx * factor), thr, 3, _hyp_p3l, opts, rng,
+                                 opts.ransac_max_samples // len(FOCAL_SWEEP))
+    elif D.n >= 4:
+        cands = _distinct_best(cands + _sample(D, K, thr, 3, _hyp_p3l, opts, rng, opts.ransac_max_samples))
+    cands.sort(key=lambda c: c[0])   # with the focal length free: the best few of every sampler, best first
     if not cands:
         return None
     # local optimisation of the few best distinct hypotheses; the best MSAC score after refinement wins
@@ -154,6 +152,33 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         return None
     score, res, inl, pin, _ = best
     return res.cost, res.R, res.t, res.K, inl, pin, total_it, res
+
+
+def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: int) -> list:
+    """Adaptive RANSAC with the minimal solver ``gen`` (samples of k pairs) at intrinsics K: its ``_TOP`` best
+    distinct hypotheses (score, R, t, K, inliers), sampling until their inlier ratio makes more samples
+    pointless, or ``max_samples``."""
+    cands: list = []
+    drawn = 0
+    needed = max_samples
+    log_fail = np.log(1.0 - opts.ransac_confidence)
+    while drawn < min(needed, max_samples):
+        B = opts.ransac_batch
+        R, t, f = gen(D, K, rng, B)
+        drawn += B
+        if len(R) == 0:
+            continue
+        sc, inl = score_hypotheses(R, t, K, D.lines_px, D.l3, thr, f)
+        for i in np.argsort(sc)[:_TOP]:
+            cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i]))
+        cands = _distinct_best(cands)
+        w = float(cands[0][4].mean())
+        if w >= 1.0:
+            break
+        if w > 0:
+            p = w ** k
+            needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
+    return cands
 
 
 _TOP = 3
@@ -175,22 +200,36 @@ def _distinct_best(cands):
 
 
 def _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs):
-    """LM on the inliers, re-selecting them until stable: (MSAC score, RefineResult, inl, pin, iterations)."""
+    """LM on the inliers, re-selecting them until stable: (MSAC score, RefineResult, inl, pin, iterations).
+
+    When the focal length is estimated, the pose is first refined at the hypothesis' focal length, selecting
+    inliers with a 3× wider threshold (at a focal length 10 % off the right pairs miss by more than ``thr``),
+    until enough pairs agree to free the focal length; then the selection uses ``thr``.
+    """
     total_it = 0
-    pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
+    free = not estimate_focal   # whether this stage refines what was asked for (the focal length too)
+    pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr if free else 3.0 * thr)
     res = None
-    for _ in range(4):
-        if inl.sum() + pin.sum() < min_pairs:
+    for _ in range(8):
+        n_in = int(inl.sum() + pin.sum())
+        if n_in < 4 or (free and n_in < min_pairs):
             return None
-        res = refine(D.problem(inl, pin), R, t, Kb, estimate_focal=estimate_focal,
+        if not free and n_in >= min_pairs:
+            free = True
+        res = refine(D.problem(inl, pin), R, t, Kb, estimate_focal=estimate_focal and free,
                      max_iterations=opts.max_lm_iterations)
         total_it += res.iterations
         R, t, Kb = res.R, res.t, res.K
-        sc, new_inl = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
-        new_pin = _point_inliers(R, t, Kb, D.p2, D.p3, thr)
-        if np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin):
+        th = thr if free else 3.0 * thr
+        sc, new_inl = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, th)
+        new_pin = _point_inliers(R, t, Kb, D.p2, D.p3, th)
+        if np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin) and free:
             break
+        if not free and np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin):
+            return None    # the wider selection is stable and still too small to fix the focal length
         inl, pin = new_inl[0], new_pin
-    if inl.sum() + pin.sum() < min_pairs:
+    if not free or inl.sum() + pin.sum() < min_pairs:
         return None
+    if th != thr:
+        sc, _ = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
     return float(sc[0]), res, inl, pin, total_it

@@ -1,6 +1,7 @@
 """Wrong pairs, the fast path, cheirality on coplanar scenes."""
 
 import numpy as np
+import pytest
 
 from solver import solve_pose
 from solver.geometry import depths, rotation_angle_deg
@@ -48,3 +49,27 @@ def test_threshold_controls_inliers():
     pb = random_problem(rng, 15, 1.0, "general", outlier_ratio=0.2)
     res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, threshold_px=8.0)
     assert np.all(res.residuals_px[res.inliers] <= 8.0)
+
+
+@pytest.mark.parametrize("kind", ["general", "coplanar", "coplanar-grid", "parallel2"])
+def test_wrong_pairs_with_the_focal_length_estimated(kind):
+    """A facade (or a building of two families of lines) with wrong pairs and only a rough focal length: the
+    focal-free minimal samples need 6 pairs and fail on parallel families, so P3L is also sampled around the
+    start focal and refined with the focal free (12 pairs, 3 wrong, start focal off by up to ±20 %). The answer
+    must be the ML optimum of the true inliers (on a plane the focal length itself can be poorly determined)."""
+    from solver import Intrinsics
+    from solver.geometry import image_lines
+    from solver.refine import Problem, refine
+    rng = np.random.default_rng({"general": 31, "coplanar": 32, "coplanar-grid": 33, "parallel2": 34}[kind])
+    same = 0
+    for _ in range(20):
+        pb = random_problem(rng, 12, 1.0, kind, outlier_ratio=0.25, partial=False)
+        K = Intrinsics(width=pb.K.width, height=pb.K.height, fx=pb.K.fx * rng.uniform(0.8, 1.2))
+        res = solve_pose(pb.lines_2d, pb.lines_3d, K, estimate_focal=True)
+        m = pb.inliers
+        ml = refine(Problem(image_lines(pb.lines_2d[m]), pb.lines_3d[m]), pb.R, pb.t, pb.K, estimate_focal=True,
+                    max_iterations=200, tol=1e-15)
+        assert not np.any(res.inliers & ~m)            # a wrong pair is never kept
+        same += (np.array_equal(res.inliers, m) and rotation_angle_deg(res.rotation, ml.R) < 0.01
+                 and abs(res.intrinsics.fx / ml.K.fx - 1) < 1e-3)
+    assert same >= 17, same
