@@ -8,7 +8,8 @@ Rows (synthetic protocol of :mod:`solver.synthetic`, ≥ 200 scenes per row by d
   families of parallel lines, n = 6, 12: success, mirrored/behind poses, success where the ML optimum itself
   succeeds, and (coplanar) the ML optimum's failures by plane tilt;
 - n = 20 with 30 % wrong pairs: success, error vs the ML optimum on the true inliers;
-- ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free;
+- ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free (also with 25 % wrong
+  pairs, general and facade scenes: how often the answer is the ML optimum of the true inliers);
 - the seed paper's Table 2 starts: default method and ``method="seed"`` (success, iterations, time);
 - speed vs PoseLib's ``estimate_absolute_pose_pnpl`` (if installed; lines only, ``max_epipolar_error`` 4 px):
   each method solves all scenes in its own loop, in 5 rounds of rotated order; its figure is the median over the
@@ -183,6 +184,21 @@ def focal_rows(scenes: int, rng, out):
         ok += rotation_angle_deg(res.rotation, pb.R) < 1.0
     out(f"{'case':<34} {'ours':>10} {'ML':>10} {'ratio':>7}")
     out(_fmt_row("focal error (px)", np.median(ef), np.median(mf), f"success {100 * ok / scenes:.1f} %"))
+    # with wrong pairs (not a target of the issue: what a user estimating the focal length on a facade meets)
+    for kind in ("general", "coplanar-grid"):
+        ef, mf, same, kept = [], [], 0, 0
+        for _ in range(scenes):
+            pb = random_problem(rng, 12, 1.0, kind, outlier_ratio=0.25, partial=False)
+            K0 = pb.K.with_focal(pb.K.fx * rng.uniform(0.8, 1.2))
+            res = solve_pose(pb.lines_2d, pb.lines_3d, K0, estimate_focal=True)
+            ml = _ml(pb, pb.inliers, estimate_focal=True)
+            ef.append(abs(res.intrinsics.fx - pb.K.fx))
+            mf.append(abs(ml.K.fx - pb.K.fx))
+            kept += int(np.sum(res.inliers & ~pb.inliers))
+            same += bool(np.array_equal(res.inliers, pb.inliers) and rotation_angle_deg(res.rotation, ml.R) < 0.01)
+        label = f"{'grid' if kind != 'general' else kind}, 25 % wrong: focal err (px)"
+        out(_fmt_row(label, np.median(ef), np.median(mf),
+                     f"same as the inliers' ML {100 * same / scenes:.1f} %, wrong pairs kept {kept}"))
 
 
 def table2_rows(scenes: int, seed_scenes: int, rng, out):
