@@ -1,8 +1,9 @@
 """RANSAC over vectorised minimal samples, MSAC scoring of all hypotheses at once, refinement on inliers.
 
 Only reached when the all-pairs solution does not fit every pair (the fast path in :mod:`solver.solve` costs no
-sampling). Samples are P3L triples for known intrinsics and 6-pair DLTs when the focal length is estimated
-(4-pair homographies on coplanar scenes). A pair is an inlier when the RMS distance of its projected endpoints to
+sampling). Samples are P3L triples for known intrinsics. When the focal length is estimated: P3L triples at a few
+focal lengths around the start, plus a fixed budget of 6-pair DLTs (4-pair homographies on coplanar scenes), and
+every candidate is refined with the focal length free. A pair is an inlier when the RMS distance of its projected endpoints to
 its image line is ≤ the threshold and both endpoints are in front of the camera.
 """
 
@@ -109,6 +110,10 @@ def _hyp_planar4(D, K, rng, B):
 
 #: starting-focal factors at which P3L is also sampled when the focal length is estimated (see :func:`ransac`)
 FOCAL_SWEEP = (1.0, 0.8, 1.25, 0.64, 1.56)
+#: at most this many focal-free minimal samples (6-pair DLT / 4-pair homography) when the focal length is estimated
+FOCAL_FREE_SAMPLES = 128
+#: at most this many of the best hypotheses are refined on their inliers (local optimisation)
+LO_CANDIDATES = 8
 
 
 def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=None):
@@ -125,23 +130,27 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
         cands.append((float(sc[0]), R0, t0, K0, inl[0]))
     if estimate_focal:
         k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
-        if D.n >= k + 1:
-            cands += _sample(D, K, thr, k, gen, opts, rng, opts.ransac_max_samples)
+        w = 0.0   # the best inlier ratio seen so far: the estimate that sets how many samples are needed
         if D.n >= 4:
             for factor in FOCAL_SWEEP:
-                cands += _sample(D, K.with_focal(K.fx * factor), thr, 3, _hyp_p3l, opts, rng,
-                                 opts.ransac_max_samples // len(FOCAL_SWEEP))
+                found, w = _sample(D, K.with_focal(K.fx * factor), thr, 3, _hyp_p3l, opts, rng,
+                                   opts.ransac_max_samples // len(FOCAL_SWEEP), w)
+                cands += found
+        if D.n >= k + 1:   # a fixed budget: on parallel families these samples are degenerate, and slow
+            found, w = _sample(D, K, thr, k, gen, opts, rng, min(opts.ransac_max_samples, FOCAL_FREE_SAMPLES), w)
+            cands += found
     elif D.n >= 4:
-        cands = _distinct_best(cands + _sample(D, K, thr, 3, _hyp_p3l, opts, rng, opts.ransac_max_samples))
+        found, _ = _sample(D, K, thr, 3, _hyp_p3l, opts, rng, opts.ransac_max_samples)
+        cands = _distinct_best(cands + found)
     cands.sort(key=lambda c: c[0])   # with the focal length free: the best few of every sampler, best first
     if not cands:
         return None
     # local optimisation of the few best distinct hypotheses; the best MSAC score after refinement wins
     min_pairs = 6 if estimate_focal else 4
     best, total_it = None, 0
-    for _, R, t, Kb, inl in cands:
-        if best is not None and inl.sum() < best[2].sum():
-            continue  # fewer inliers than the refined best: refining it cannot win
+    for _, R, t, Kb, inl in cands[:LO_CANDIDATES]:
+        if best is not None and inl.sum() < best[2].sum() and not estimate_focal:
+            continue  # fewer inliers than the refined best: refining it cannot win (at a known focal length)
         out = _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs)
         if out is None:
             continue
@@ -154,10 +163,14 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
     return res.cost, res.R, res.t, res.K, inl, pin, total_it, res
 
 
-def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: int) -> list:
-    """Adaptive RANSAC with the minimal solver ``gen`` (samples of k pairs) at intrinsics K: its ``_TOP`` best
-    distinct hypotheses (score, R, t, K, inliers), sampling until their inlier ratio makes more samples
-    pointless, or ``max_samples``."""
+def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: int, w: float = 0.0
+            ) -> tuple[list, float]:
+    """Adaptive RANSAC with the minimal solver ``gen`` (samples of k pairs) at intrinsics K.
+
+    Returns its ``_TOP`` best distinct hypotheses (score, R, t, K, inliers) and the best inlier ratio seen
+    (including ``w``, that of earlier samplers of the same data): sampling stops when that ratio makes more
+    samples pointless, or at ``max_samples``.
+    """
     cands: list = []
     drawn = 0
     needed = max_samples
@@ -172,13 +185,13 @@ def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: i
         for i in np.argsort(sc)[:_TOP]:
             cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i]))
         cands = _distinct_best(cands)
-        w = float(cands[0][4].mean())
+        w = max(w, float(cands[0][4].mean()))
         if w >= 1.0:
             break
         if w > 0:
             p = w ** k
             needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
-    return cands
+    return cands, w
 
 
 _TOP = 3
