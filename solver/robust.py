@@ -3,8 +3,8 @@
 Only reached when the all-pairs solution does not fit every pair (the fast path in :mod:`solver.solve` costs no
 sampling). Samples are P3L triples for known intrinsics. When the focal length is estimated: P3L triples at a few
 focal lengths around the start, plus a fixed budget of 6-pair DLTs (4-pair homographies on coplanar scenes), and
-every candidate is refined with the focal length free. A pair is an inlier when the RMS distance of its projected endpoints to
-its image line is ≤ the threshold and both endpoints are in front of the camera.
+every candidate is refined with the focal length free. A pair is an inlier when the RMS distance of its projected
+endpoints to its image line is ≤ the threshold and both endpoints are in front of the camera.
 """
 
 from __future__ import annotations
