@@ -117,30 +117,32 @@ LO_CANDIDATES = 8
 
 
 def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=None):
-    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations, RefineResult) or None.
+    """(cost, R, t, K, line_inliers (N,), point_inliers (M,), iterations, RefineResult, source) or None;
+    source names the hypothesis that won ("p3l", "dlt6", "planar4", or "start" for the all-pairs fit).
 
     With ``estimate_focal`` the focal-free minimal samples (6-pair DLT, or 4-pair homography on a plane) need
     many pairs and fail on families of parallel lines; P3L is sampled too, at a few focal lengths around the
     start (``FOCAL_SWEEP``), and every candidate is refined with the focal length free.
     """
-    cands: list = []   # (score, R, t, K, inliers) of the best hypotheses seen
+    cands: list = []   # (score, R, t, K, inliers, source) of the best hypotheses seen
     if prior is not None:
         R0, t0, K0 = prior[1:4]
         sc, inl = score_hypotheses(R0[None], t0[None], K0, D.lines_px, D.l3, thr)
-        cands.append((float(sc[0]), R0, t0, K0, inl[0]))
+        cands.append((float(sc[0]), R0, t0, K0, inl[0], "start"))
     if estimate_focal:
         k, gen = (4, _hyp_planar4) if D.planarity < 1e-6 else (6, _hyp_dlt6)
         w = 0.0   # the best inlier ratio seen so far: the estimate that sets how many samples are needed
         if D.n >= 4:
             for factor in FOCAL_SWEEP:
                 found, w = _sample(D, K.with_focal(K.fx * factor), thr, 3, _hyp_p3l, opts, rng,
-                                   opts.ransac_max_samples // len(FOCAL_SWEEP), w)
+                                   opts.ransac_max_samples // len(FOCAL_SWEEP), w, "p3l")
                 cands += found
         if D.n >= k + 1:   # a fixed budget: on parallel families these samples are degenerate, and slow
-            found, w = _sample(D, K, thr, k, gen, opts, rng, min(opts.ransac_max_samples, FOCAL_FREE_SAMPLES), w)
+            found, w = _sample(D, K, thr, k, gen, opts, rng, min(opts.ransac_max_samples, FOCAL_FREE_SAMPLES), w,
+                               "planar4" if k == 4 else "dlt6")
             cands += found
     elif D.n >= 4:
-        found, _ = _sample(D, K, thr, 3, _hyp_p3l, opts, rng, opts.ransac_max_samples)
+        found, _ = _sample(D, K, thr, 3, _hyp_p3l, opts, rng, opts.ransac_max_samples, 0.0, "p3l")
         cands = _distinct_best(cands + found)
     cands.sort(key=lambda c: c[0])   # with the focal length free: the best few of every sampler, best first
     if not cands:
@@ -148,7 +150,7 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
     # local optimisation of the few best distinct hypotheses; the best MSAC score after refinement wins
     min_pairs = 6 if estimate_focal else 4
     best, total_it = None, 0
-    for _, R, t, Kb, inl in cands[:LO_CANDIDATES]:
+    for _, R, t, Kb, inl, src in cands[:LO_CANDIDATES]:
         if best is not None and inl.sum() < best[2].sum() and not estimate_focal:
             continue  # fewer inliers than the refined best: refining it cannot win (at a known focal length)
         out = _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs)
@@ -156,18 +158,50 @@ def ransac(D, K: Intrinsics, thr: float, estimate_focal: bool, opts, rng, prior=
             continue
         total_it += out[-1]
         if best is None or out[0] < best[0]:
-            best = out
+            best, best_src = out, src
     if best is None:
         return None
     score, res, inl, pin, _ = best
-    return res.cost, res.R, res.t, res.K, inl, pin, total_it, res
+    return res.cost, res.R, res.t, res.K, inl, pin, total_it, res, best_src
 
 
-def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: int, w: float = 0.0
+def trim(D, R, t, K: Intrinsics, thr: float, estimate_focal: bool, opts):
+    """Backward elimination when sampling found no consensus: refit on all pairs, drop the worst-fitting one,
+    refit, … until the rest fit within ``thr``; then the inliers are re-selected as in RANSAC's local
+    optimisation. The same tuple as :func:`ransac`, or None when fewer pairs than a pose needs would remain."""
+    min_pairs = 6 if estimate_focal else 4
+    inl = np.ones(D.n, dtype=bool)
+    pin = np.ones(D.m, dtype=bool)
+    total_it = 0
+    while True:
+        if inl.sum() + pin.sum() < min_pairs:
+            return None
+        res = refine(D.problem(inl, pin), R, t, K, estimate_focal=estimate_focal,
+                     max_iterations=opts.max_lm_iterations)
+        total_it += res.iterations
+        R, t, K = res.R, res.t, res.K
+        d, pe = D.errors(R, t, K)
+        rms2 = np.where(inl, 0.5 * np.einsum("ij,ij->i", d, d), -1.0)
+        pe2 = np.where(pin, pe * pe, -1.0)
+        worst_line, worst_point = float(rms2.max(initial=-1.0)), float(pe2.max(initial=-1.0))
+        if max(worst_line, worst_point) <= thr * thr:
+            break
+        if worst_line >= worst_point:
+            inl[int(np.argmax(rms2))] = False
+        else:
+            pin[int(np.argmax(pe2))] = False
+    out = _refine_on_inliers(D, R, t, K, inl, thr, estimate_focal, opts, min_pairs)
+    if out is None:
+        return None
+    score, res, inl, pin, it = out
+    return res.cost, res.R, res.t, res.K, inl, pin, total_it + it, res, "trimmed"
+
+
+def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: int, w: float, src: str
             ) -> tuple[list, float]:
     """Adaptive RANSAC with the minimal solver ``gen`` (samples of k pairs) at intrinsics K.
 
-    Returns its ``_TOP`` best distinct hypotheses (score, R, t, K, inliers) and the best inlier ratio seen
+    Returns its ``_TOP`` best distinct hypotheses (score, R, t, K, inliers, src) and the best inlier ratio seen
     (including ``w``, that of earlier samplers of the same data): sampling stops when that ratio makes more
     samples pointless, or at ``max_samples``.
     """
@@ -183,7 +217,7 @@ def _sample(D, K: Intrinsics, thr: float, k: int, gen, opts, rng, max_samples: i
             continue
         sc, inl = score_hypotheses(R, t, K, D.lines_px, D.l3, thr, f)
         for i in np.argsort(sc)[:_TOP]:
-            cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i]))
+            cands.append((float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])), inl[i], src))
         cands = _distinct_best(cands)
         w = max(w, float(cands[0][4].mean()))
         if w >= 1.0:

@@ -271,9 +271,13 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     point_in = np.ones(D.m, dtype=bool)
     if robust and not fits:
         found = _robust.ransac(D, K, thr, estimate_focal, opts, rng, prior=best)
+        if found is None and best is not None:
+            # no sample found a consensus: drop the worst-fitting pairs one by one instead
+            found = _robust.trim(D, best[1], best[2], best[3], thr, estimate_focal, opts)
         if found is not None:
-            cost, R, t, Kr, line_in, point_in, it_r, rr = found
-            best, label = (cost, R, t, Kr, "ransac-" + ("dlt6" if estimate_focal else "p3l"), rr, True), None
+            cost, R, t, Kr, line_in, point_in, it_r, rr, src = found
+            how = "trimmed" if src == "trimmed" else "ransac-" + (label if src == "start" else src)
+            best, label = (cost, R, t, Kr, how, rr, True), None
             iters += it_r
     if best is None:
         check_degenerate(l3, p3, l2, D.lines_px)  # a degenerate configuration explains the failure best

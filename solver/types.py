@@ -120,7 +120,9 @@ class PoseResult:
     std : 1-σ from the final Jacobian scaled by the residual variance:
         ``{"position_m": (3,), "angles_deg": (3,), "focal_px": float | None}``.
     opk : (3,) ω, φ, κ in radians of R_cw = Rκ·Rφ·Rω (camera→world, = rotation.T).
-    method : what produced the pose (e.g. "dlt+lm", "planar+lm", "p3l+lm", "ransac-p3l+lm", "seed").
+    method : what produced the pose (e.g. "dlt+lm", "planar+lm", "p3l+lm", "ransac-p3l+lm" (the winning
+        hypothesis of the search for wrong pairs, refined on its inliers), "trimmed+lm" (no sample agreed: the
+        worst-fitting pairs were dropped one by one), "seed").
     point_residuals_px : (M,) reprojection error of each point pair, px.
     point_inliers : (M,) bool.
     """

@@ -73,3 +73,19 @@ def test_wrong_pairs_with_the_focal_length_estimated(kind):
         same += (np.array_equal(res.inliers, m) and rotation_angle_deg(res.rotation, ml.R) < 0.01
                  and abs(res.intrinsics.fx / ml.K.fx - 1) < 1e-3)
     assert same >= 17, same
+
+
+def test_trim_drops_the_worst_fitting_pairs():
+    """The fallback when no sample agrees: refit, drop the worst pair, refit … (here: 2 wrong pairs of 10)."""
+    from solver import robust
+    from solver.solve import _DEFAULTS, _Data
+    from solver.validate import check_inputs
+    rng = np.random.default_rng(41)
+    for _ in range(10):
+        pb = random_problem(rng, 10, 0.5, "general", outlier_ratio=0.2, partial=False)
+        D = _Data(check_inputs(pb.lines_2d, pb.lines_3d, pb.K, None, None), pb.K)
+        out = robust.trim(D, pb.R, pb.t, pb.K, 4.0, False, _DEFAULTS)
+        assert out is not None and out[-1] == "trimmed"
+        cost, R, t, K, inl, pin, its, res, src = out
+        assert np.array_equal(inl, pb.inliers)
+        assert rotation_angle_deg(R, pb.R) < 1.0
