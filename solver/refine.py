@@ -227,11 +227,13 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
     return RefineResult(P[:, :3], P[:, 3], K, it, cost, prob.m, H, H_inv, r)
 
 
-def pose_std(R: np.ndarray, t: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool,
+def pose_std(R: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool,
              H_inv: np.ndarray | None = None) -> dict:
     """1-σ of the centre (m), of ω, φ, κ (deg) and of f (px) from H⁻¹ · SSR / (m − p).
 
-    H (p, p) = JᵀJ at the solution (H_inv its inverse, if known), ssr = Σ r², m residuals.
+    R (3, 3) the world→camera rotation, H (p, p) = JᵀJ at the solution in the increments of :func:`apply_step`
+    (H_inv its inverse, if known), ssr = Σ r², m residuals. (The centre's σ needs no t: those increments turn the
+    camera about its centre.)
     """
     p = H.shape[0]
     dof = m - p

@@ -95,7 +95,7 @@ def solve_seed(l2: np.ndarray, l3: np.ndarray, K: Intrinsics, initial, opts: Sol
     prob = Problem(image_lines(l2), l3)
     r, JT = prob.linearize(R, t, K, False)  # r: the endpoint-to-line distances, (2N,)
     d = r.reshape(n, 2)
-    std = pose_std(R, t, JT @ JT.T, float(r @ r), len(r), False)
+    std = pose_std(R, JT @ JT.T, float(r @ r), len(r), False)
     return PoseResult(rotation=R, translation=t, camera_center=x[:3].copy(), intrinsics=K,
                       residuals_px=pair_rms(d), inliers=np.ones(n, dtype=bool),
                       rms_px=float(np.sqrt(np.mean(d ** 2))), iterations=it, std=std, opk=opk_from_rotation(Rcw),

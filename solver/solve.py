@@ -308,7 +308,7 @@ def _result(D: _Data, R, t, K, rr, line_in, point_in, iters, label, estimate_foc
         m += len(pin)
         m_res += 2 * len(pin)
     rms = (ssr / m) ** 0.5 if m else 0.0
-    std = pose_std(R, t, rr.H, ssr, m_res, estimate_focal, rr.H_inv)
+    std = pose_std(R, rr.H, ssr, m_res, estimate_focal, rr.H_inv)
     if not math.isfinite(float(std["position_m"].sum())) and m_res > (7 if estimate_focal else 6):
         check_degenerate(D.l3, D.p3, D.l2, D.lines_px)
         raise DegenerateConfigurationError(

@@ -52,7 +52,7 @@ def test_std_propagation_matches_finite_differences():
         R, t = random_rotation(rng), rng.normal(size=3) * 5
         A = rng.normal(size=(6, 6))
         H = A @ A.T + np.eye(6)  # full covariance: couples rotation and translation
-        std = pose_std(R, t, H, ssr=10.0, m=16, estimate_focal=False)
+        std = pose_std(R, H, ssr=10.0, m=16, estimate_focal=False)
         cov = 10.0 / 10 * np.linalg.inv(H)
         D = np.zeros((6, 6))
         for k in range(6):

@@ -71,8 +71,8 @@ def test_refine_h_inv_is_the_inverse_of_its_h():
             res = refine(prob, pb.R, pb.t, pb.K, estimate_focal=estimate_focal)
             assert res.H_inv is not None
             assert np.allclose(res.H_inv @ res.H, np.eye(len(res.H)), atol=1e-8)
-            a = pose_std(res.R, res.t, res.H, 30.0, 24, estimate_focal, res.H_inv)
-            b = pose_std(res.R, res.t, res.H, 30.0, 24, estimate_focal)
+            a = pose_std(res.R, res.H, 30.0, 24, estimate_focal, res.H_inv)
+            b = pose_std(res.R, res.H, 30.0, 24, estimate_focal)
             assert np.allclose(a["position_m"], b["position_m"], rtol=1e-8)
             assert np.allclose(a["angles_deg"], b["angles_deg"], rtol=1e-8)
 
