@@ -104,7 +104,7 @@ def _crb_success(pb, mc, samples: int = 4000) -> float:
     """P(rotation error < 1°) for an efficient estimator: the Cramér–Rao covariance σ² (JᵀJ)⁻¹ of the rotation at
     the true pose (J from the noise-free image lines), sampled."""
     clean = project_points(pb.R, pb.t, pb.K, pb.lines_3d).reshape(-1, 2, 2)
-    r, JT = Problem(image_lines(clean), pb.lines_3d).linearize(pb.R, pb.t, pb.K, False)
+    _, JT = Problem(image_lines(clean), pb.lines_3d).linearize(pb.R, pb.t, pb.K, False)
     S = pb.sigma ** 2 * np.linalg.inv(JT @ JT.T)[:3, :3]
     z = mc.multivariate_normal(np.zeros(3), S, size=samples)
     return float(np.mean(np.degrees(np.sqrt(np.einsum("ij,ij->i", z, z))) < 1.0))

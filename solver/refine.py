@@ -208,8 +208,10 @@ def refine(prob: Problem, R: np.ndarray, t: np.ndarray, K: Intrinsics, *, estima
                 r2, JT2 = prob.residuals(P2[:, :3], P2[:, 3], K2), None
             c2 = 0.5 * float(r2 @ r2)
             if c2 <= cost:  # False for NaN
-                model_ok = gauss_newton and abs((cost - c2) / pred - 1.0) <= 0.1
-                if last and abs((cost - c2) / pred - 1.0) <= 0.001:
+                # how far the actual decrease missed the quadratic model's (undamped steps only)
+                miss = abs((cost - c2) / pred - 1.0) if gauss_newton else np.inf
+                model_ok = miss <= 0.1
+                if last and miss <= 0.001:
                     # the quadratic model predicted this step to 0.1 %: Gauss–Newton then converges at a rate
                     # ≤ 1e-3, so the next step would gain ≤ 1e-6 of this one's (≤ 1e-4 tol · cost): done
                     return RefineResult(P2[:, :3], P2[:, 3], K2, it, c2, prob.m, H, H_inv, r2)

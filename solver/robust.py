@@ -277,6 +277,4 @@ def _refine_on_inliers(D, R, t, Kb, inl, thr, estimate_focal, opts, min_pairs):
         inl, pin = new_inl[0], new_pin
     if not free or inl.sum() + pin.sum() < min_pairs:
         return None
-    if th != thr:
-        sc, _ = score_hypotheses(R[None], t[None], Kb, D.lines_px, D.l3, thr)
-    return float(sc[0]), res, inl, pin, total_it
+    return float(sc[0]), res, inl, pin, total_it   # free: scored with thr
