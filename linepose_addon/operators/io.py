@@ -15,7 +15,7 @@ class LINEPOSE_OT_import_pairs(bpy.types.Operator, ImportHelper):
 
     bl_idname = "linepose.import_pairs"
     bl_label = "Import Pairs"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
@@ -44,7 +44,7 @@ class LINEPOSE_OT_export_pairs(bpy.types.Operator, ExportHelper):
 
     bl_idname = "linepose.export_pairs"
     bl_label = "Export Pairs"
-    bl_options = {'REGISTER'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER'}
 
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})

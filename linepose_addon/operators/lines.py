@@ -13,7 +13,7 @@ class LINEPOSE_OT_add_lines_3d(bpy.types.Operator):
 
     bl_idname = "linepose.add_lines_3d"
     bl_label = "Add 3D Lines from Selection"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
@@ -38,7 +38,7 @@ class LINEPOSE_OT_add_lines_3d(bpy.types.Operator):
 
 
 class _RemoveLine:
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
     kind = ""  # "2d" / "3d"
 
     @classmethod

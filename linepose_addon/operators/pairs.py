@@ -12,7 +12,7 @@ class LINEPOSE_OT_pair(bpy.types.Operator):
 
     bl_idname = "linepose.pair"
     bl_label = "Pair Lines"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
@@ -35,7 +35,7 @@ class LINEPOSE_OT_unpair(bpy.types.Operator):
 
     bl_idname = "linepose.unpair"
     bl_label = "Unpair"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):

@@ -13,7 +13,7 @@ class LINEPOSE_OT_add_photo(bpy.types.Operator):
 
     bl_idname = "linepose.add_photo"
     bl_label = "Add Photo"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     filepath: StringProperty(name="File Path", subtype='FILE_PATH', options={'SKIP_SAVE'})
     filter_image: BoolProperty(default=True, options={'HIDDEN', 'SKIP_SAVE'})
@@ -57,7 +57,7 @@ class LINEPOSE_OT_add_photo_from_image(bpy.types.Operator):
 
     bl_idname = "linepose.add_photo_from_image"
     bl_label = "Add Loaded Image as Photo"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     image: StringProperty(name="Image", description="Name of a loaded image", options={'SKIP_SAVE'})
 
@@ -90,7 +90,7 @@ class LINEPOSE_OT_remove_photo(bpy.types.Operator):
 
     bl_idname = "linepose.remove_photo"
     bl_label = "Remove Photo"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):

@@ -22,7 +22,7 @@ class LINEPOSE_OT_add_point_pair(bpy.types.Operator):
 
     bl_idname = "linepose.add_point_pair"
     bl_label = "Add Point Pair from Vertex"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     position: FloatVectorProperty(name="Photo Position", size=2, subtype='XYZ',
                                   description="Position on the photo in pixels (top-left origin, y down)")
@@ -64,7 +64,7 @@ class LINEPOSE_OT_remove_point_pair(bpy.types.Operator):
 
     bl_idname = "linepose.remove_point_pair"
     bl_label = "Remove Point Pair"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):

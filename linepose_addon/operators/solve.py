@@ -13,7 +13,7 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
 
     bl_idname = "linepose.solve"
     bl_label = "Solve Camera"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     update_camera: BoolProperty(name="Update Camera", default=True,
                                 description="Create or update the photo's Blender camera from the solution")

@@ -38,7 +38,7 @@ class LINEPOSE_OT_project_photo(bpy.types.Operator):
 
     bl_idname = "linepose.project_photo"
     bl_label = "Project Photo"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     all_photos: BoolProperty(name="All Photos", default=False,
                              description="Blend every photo that has a camera, not only the active one")
@@ -70,7 +70,7 @@ class LINEPOSE_OT_remove_projection(bpy.types.Operator):
 
     bl_idname = "linepose.remove_projection"
     bl_label = "Remove Projection"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
@@ -91,7 +91,7 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
 
     bl_idname = "linepose.bake_texture"
     bl_label = "Bake Texture"
-    bl_options = {'REGISTER'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER'}
 
     filepath: StringProperty(name="File Path", subtype='FILE_PATH', default="",
                              description="Where to save the baked texture (PNG)")

@@ -7,26 +7,10 @@ import numpy as np
 from bpy.props import EnumProperty
 
 from .. import headless
+from ..core.selection import selected_points
 from . import USER_ERRORS, poll_photo, report_error
 
 _keymaps = []
-
-
-def _selected_vertex_positions(context):
-    """(M, 3) world positions of the selected vertices of the meshes in Edit Mode."""
-    import bmesh
-
-    pts = []
-    layer = context.view_layer
-    for obj in layer.objects:
-        if obj.type != 'MESH' or obj.mode != 'EDIT':
-            continue
-        bm = bmesh.from_edit_mesh(obj.data)
-        mw = np.array(obj.matrix_world, dtype=float)
-        for v in bm.verts:
-            if v.select and not v.hide:
-                pts.append(mw[:3, :3] @ np.array(v.co) + mw[:3, 3])
-    return np.array(pts, dtype=float).reshape(-1, 3)
 
 
 def _lines_on_selection(photo, P, tol=1e-6):
@@ -70,7 +54,7 @@ class LINEPOSE_OT_pair_selected_edge(bpy.types.Operator):
             new = headless.add_lines_3d_from_edit_mesh(context, photo)
         except USER_ERRORS as exc:
             return report_error(self, exc)
-        uids = new or _lines_on_selection(photo, _selected_vertex_positions(context))
+        uids = new or _lines_on_selection(photo, selected_points(context))
         if len(uids) != 1:
             for uid in new:          # change nothing: take back what was just added
                 headless.remove_line_3d(photo, uid)
