@@ -12,7 +12,6 @@ selection and the active UV map are restored afterwards, also on failure.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -20,21 +19,30 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from .projection import (
-    PhotoView,
-    ProjectionError,
-    ProjectionOptions,
-    blend_nodes,
-    build_views,
-    check_view,
-    raster_mask,
-)
+from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
+from .texture.common import DEPTH_PREFIX, BakeError, ProjectionOptions
+from .texture.materials import new_node_material
+from .texture.nodes import blend_nodes, build_views
+from .texture.uv import ensure_uv_map, smart_uv_project, uv_island_mask
+from .texture.views import PhotoView, check_view
+
+__all__ = [
+    "SENTINEL",
+    "BakeError",
+    "BakeOptions",
+    "BakeResult",
+    "bake_photos",
+    "ensure_uv_map",
+    "save_linear_png",
+    "smart_uv_project",
+    "srgb_bytes",
+    "srgb_decode",
+    "srgb_encode",
+    "textured_material",
+    "uv_island_mask",
+]
 
 SENTINEL = 1000.0  # emitted where no photo sees the surface (photo colours are <= 1)
-
-
-class BakeError(ProjectionError):
-    """The bake cannot run as asked (no UV map, bad size, unwritable path, ...); the message says why."""
 
 
 @dataclass
@@ -63,104 +71,31 @@ class BakeResult:
     seconds: float
 
 
-def srgb_encode(c: np.ndarray) -> np.ndarray:
-    """Scene-linear -> sRGB-encoded, clipped to [0, 1] (float32 stays float32)."""
-    c = np.asarray(c)
-    dt = np.dtype(np.float32) if c.dtype == np.float32 else np.dtype(np.float64)
-    c = np.minimum(np.maximum(c.astype(dt, copy=False), dt.type(0.0)), dt.type(1.0))
-    hi = np.power(c, dt.type(1.0 / 2.4))
-    hi *= dt.type(1.055)
-    hi -= dt.type(0.055)
-    low = c <= 0.0031308
-    hi[low] = c[low] * dt.type(12.92)
-    return hi
+def _check_path(path: str | None, what: str) -> None:
+    """BakeError if an image is to be written at ``path`` (None: not at all) and its folder does not allow it."""
+    if path is None:
+        return
+    if not path:
+        raise BakeError(f"No file path given for the {what} image")
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    if not os.path.isdir(d):
+        raise BakeError(f"Folder for the {what} image does not exist: {d}")
+    if not os.access(d, os.W_OK):
+        raise BakeError(f"Folder for the {what} image is not writable: {d}")
 
 
-_LUT_N = 65535
-_LUT = None
+def _check_bakeable(obj) -> None:
+    """BakeError unless Cycles can bake the mesh ``obj`` as it is (faces, Object Mode, in the view layer)."""
+    if len(obj.data.polygons) == 0:
+        raise BakeError(f"Object '{obj.name}' has no faces to bake")
+    if obj.mode != 'OBJECT':
+        raise BakeError(f"Object '{obj.name}' is in {obj.mode.title()} Mode: switch to Object Mode to bake")
+    if bpy.context.view_layer.objects.get(obj.name) is None:
+        raise BakeError(f"Object '{obj.name}' is not in the active view layer")
 
-
-def srgb_bytes(linear: np.ndarray) -> np.ndarray:
-    """Scene-linear -> 8-bit sRGB codes (uint8) through a 16-bit lookup table (fast for big textures; within
-    one code of the exact rounding)."""
-    global _LUT
-    if _LUT is None:
-        _LUT = np.round(srgb_encode(np.arange(_LUT_N + 1) / _LUT_N) * 255.0).astype(np.uint8)
-    x = np.asarray(linear, dtype=np.float32) * np.float32(_LUT_N)
-    np.minimum(np.maximum(x, np.float32(0.0), out=x), np.float32(_LUT_N), out=x)
-    x += np.float32(0.5)
-    return _LUT[x.astype(np.uint16)]
-
-
-def srgb_decode(c: np.ndarray) -> np.ndarray:
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, np.power((c + 0.055) / 1.055, 2.4))
-
-
-# --- UV maps ---------------------------------------------------------------------------------------------
-
-def ensure_uv_map(obj, name: str | None = None, *, smart_uv: bool = False) -> str:
-    """Name of the UV map to bake into; creates one with Smart UV Project if asked and there is none."""
-    uvs = obj.data.uv_layers
-    if name:
-        if uvs.get(name) is None:
-            have = ", ".join(u.name for u in uvs) or "none"
-            raise BakeError(f"Object '{obj.name}' has no UV map '{name}' (it has: {have})")
-        return name
-    if len(uvs):
-        for uv in uvs:
-            if uv.active_render:
-                return uv.name
-        return uvs.active.name
-    if not smart_uv:
-        raise BakeError(f"Object '{obj.name}' has no UV map: add one or use Smart UV Project")
-    smart_uv_project(obj)
-    return obj.data.uv_layers.active.name
-
-
-def smart_uv_project(obj, angle_limit_deg: float = 66.0, island_margin: float = 0.01) -> None:
-    """Add a UV map made by Blender's Smart UV Project (works in background mode)."""
-    view_layer = bpy.context.view_layer
-    prev_active = view_layer.objects.active
-    prev_sel = [o for o in view_layer.objects if o.select_get()]
-    prev_mode = obj.mode
-    try:
-        view_layer.objects.active = obj
-        for o in prev_sel:
-            o.select_set(False)
-        obj.select_set(True)
-        if not obj.data.uv_layers:
-            obj.data.uv_layers.new(name="UVMap")
-        bpy.ops.object.mode_set(mode='EDIT')
-        bpy.ops.mesh.select_all(action='SELECT')
-        bpy.ops.uv.smart_project(angle_limit=math.radians(angle_limit_deg), island_margin=island_margin)
-    finally:
-        if obj.mode != prev_mode:
-            bpy.ops.object.mode_set(mode=prev_mode)
-        obj.select_set(False)
-        for o in prev_sel:
-            o.select_set(True)
-        view_layer.objects.active = prev_active
-
-
-def uv_island_mask(obj, uv_map: str, size: int) -> np.ndarray:
-    """(size, size) bool: texel centres inside a UV triangle of ``uv_map`` (row 0 = bottom)."""
-    me = obj.data
-    me.calc_loop_triangles()
-    n = len(me.loop_triangles)
-    if n == 0:
-        return np.zeros((size, size), dtype=bool)
-    loops = np.empty(n * 3, dtype=np.int64)
-    me.loop_triangles.foreach_get("loops", loops)
-    uv = np.empty(len(me.loops) * 2, dtype=np.float64)
-    me.uv_layers[uv_map].uv.foreach_get("vector", uv)
-    uv = uv.reshape(-1, 2)[loops].reshape(n, 3, 2) * size
-    return raster_mask(uv[..., 0], uv[..., 1], size, size)
-
-
-# --- the bake ----------------------------------------------------------------------------------------------
 
 def _check(obj, views, out_path, opt: BakeOptions):
+    """BakeError / ProjectionError for anything that would make the bake fail, before anything is changed."""
     if obj is None or obj.type != 'MESH':
         raise BakeError("Select a mesh object to bake the photo texture into")
     if not views:
@@ -171,29 +106,14 @@ def _check(obj, views, out_path, opt: BakeOptions):
         raise BakeError(f"Bake size must be between 16 and 16384 texels, got {opt.size}")
     if opt.margin < 0:
         raise BakeError(f"Bake margin must be >= 0, got {opt.margin}")
-    for p, what in ((out_path, "texture"), (opt.mask_path, "mask")):
-        if p is None:
-            continue
-        if not p:
-            raise BakeError(f"No file path given for the {what} image")
-        d = os.path.dirname(os.path.abspath(p)) or "."
-        if not os.path.isdir(d):
-            raise BakeError(f"Folder for the {what} image does not exist: {d}")
-        if not os.access(d, os.W_OK):
-            raise BakeError(f"Folder for the {what} image is not writable: {d}")
-    if len(obj.data.polygons) == 0:
-        raise BakeError(f"Object '{obj.name}' has no faces to bake")
-    if obj.mode != 'OBJECT':
-        raise BakeError(f"Object '{obj.name}' is in {obj.mode.title()} Mode: switch to Object Mode to bake")
-    if bpy.context.view_layer.objects.get(obj.name) is None:
-        raise BakeError(f"Object '{obj.name}' is not in the active view layer")
+    _check_path(out_path, "texture")
+    _check_path(opt.mask_path, "mask")
+    _check_bakeable(obj)
 
 
 def _bake_material(groups, target):
-    mat = bpy.data.materials.new("LinePose Bake (temporary)")
-    mat.use_nodes = True
+    mat = new_node_material("LinePose Bake (temporary)")
     nt = mat.node_tree
-    nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     color, uncovered = blend_nodes(nt, groups)
     # colour + uncovered · SENTINEL: > SENTINEL/2 exactly where no photo sees the texel
@@ -327,6 +247,88 @@ def save_linear_png(scene, img, path: str) -> None:
             setattr(owner, k, v)
 
 
+def _bake_target(size: int) -> bpy.types.Image:
+    """The temporary float image Cycles bakes into (SENTINEL where nothing is baked)."""
+    target = bpy.data.images.new("LinePose Bake Target (temporary)", width=size, height=size, alpha=True,
+                                 float_buffer=True)
+    target.colorspace_settings.is_data = True
+    target.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
+    return target
+
+
+def _cycles_bake(scene, obj, mat, uv_map: str, opt: BakeOptions) -> None:
+    """One Cycles CPU EMIT bake of ``obj`` with ``mat`` in every slot into ``uv_map`` (the caller's ``_State``
+    puts every setting touched here back)."""
+    scene.render.engine = 'CYCLES'
+    scene.cycles.device = 'CPU'
+    scene.cycles.samples = max(1, int(opt.samples))
+    scene.cycles.use_denoising = False
+    scene.cycles.use_adaptive_sampling = False
+    bake = scene.render.bake
+    bake.margin = int(opt.margin)
+    bake.margin_type = 'EXTEND'
+    bake.use_clear = True
+    bake.target = 'IMAGE_TEXTURES'
+    bake.use_selected_to_active = False
+    if not obj.material_slots:
+        obj.data.materials.append(None)
+    for slot in obj.material_slots:
+        slot.material = mat
+    vl = bpy.context.view_layer
+    obj.hide_set(False)
+    obj.hide_render = False
+    obj.hide_viewport = False
+    for o in vl.objects:
+        o.select_set(o == obj)
+    vl.objects.active = obj
+    obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
+    try:
+        bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
+                            target='IMAGE_TEXTURES', uv_layer=uv_map)
+    except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
+        raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
+
+
+def _remove_unused_groups(groups) -> None:
+    """Remove the projection groups (and their depth images) nothing else uses any more."""
+    for ng in groups:
+        if ng.users == 0:
+            for n in ng.nodes:
+                img = getattr(n, "image", None)
+                if img is not None and img.name.startswith(DEPTH_PREFIX) and img.users <= 1:
+                    n.image = None
+                    bpy.data.images.remove(img)
+            bpy.data.node_groups.remove(ng)
+
+
+def _save_texture(scene, target, px: np.ndarray, out_path: str) -> bpy.types.Image:
+    """Write the baked scene-linear pixels ``px`` (size * size * 4) through ``target`` (then removed) as the sRGB
+    PNG at ``out_path``; returns that PNG loaded as an image named after the file."""
+    try:
+        target.colorspace_settings.name = 'Linear Rec.709'
+        target.pixels.foreach_set(px.ravel())
+        save_linear_png(scene, target, out_path)
+    finally:
+        bpy.data.images.remove(target)
+    image = bpy.data.images.load(out_path, check_existing=False)
+    image.name = os.path.splitext(os.path.basename(out_path))[0]
+    return image
+
+
+def _save_mask(covered: np.ndarray, mask_path: str | None) -> str | None:
+    """Save the coverage mask (white = covered) at ``mask_path`` if given; returns the path written or None."""
+    if not mask_path:
+        return None
+    m = np.repeat(covered[..., None].astype(np.uint8) * np.uint8(255), 3, axis=-1)
+    mimg = _save_png(os.path.splitext(os.path.basename(mask_path))[0], m, mask_path)
+    bpy.data.images.remove(mimg)
+    return mask_path
+
+
+def _no_progress(_fraction, _message) -> None:
+    return None
+
+
 def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
                 progress=None) -> BakeResult:
     """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
@@ -337,50 +339,18 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     opt = options or BakeOptions()
     t0 = time.perf_counter()
     _check(obj, views, out_path, opt)
-    if progress is None:
-        def progress(_f, _m):
-            return None
+    progress = progress or _no_progress
     uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
     size = int(opt.size)
 
     progress(0.05, "depth maps")
-    groups = build_views(scene, views, opt.projection)
+    groups = build_views(views, opt.projection)
     progress(0.3, "baking")
-    target = bpy.data.images.new("LinePose Bake Target (temporary)", width=size, height=size, alpha=True,
-                                 float_buffer=True)
-    target.colorspace_settings.is_data = True
-    target.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
+    target = _bake_target(size)
     mat = _bake_material(groups, target)
     state = _State(scene, obj)
     try:
-        scene.render.engine = 'CYCLES'
-        scene.cycles.device = 'CPU'
-        scene.cycles.samples = max(1, int(opt.samples))
-        scene.cycles.use_denoising = False
-        scene.cycles.use_adaptive_sampling = False
-        bake = scene.render.bake
-        bake.margin = int(opt.margin)
-        bake.margin_type = 'EXTEND'
-        bake.use_clear = True
-        bake.target = 'IMAGE_TEXTURES'
-        bake.use_selected_to_active = False
-        if not obj.material_slots:
-            obj.data.materials.append(None)
-        for slot in obj.material_slots:
-            slot.material = mat
-        vl = bpy.context.view_layer
-        obj.hide_set(False)
-        obj.hide_render = False
-        obj.hide_viewport = False
-        for o in vl.objects:
-            o.select_set(o == obj)
-        vl.objects.active = obj
-        obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
-        try:
-            bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
-                                target='IMAGE_TEXTURES', uv_layer=uv_map)
-        except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
-            raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
+        _cycles_bake(scene, obj, mat, uv_map, opt)
         progress(0.85, "writing images")
         px = np.empty(size * size * 4, dtype=np.float32)
         target.pixels.foreach_get(px)
@@ -390,38 +360,17 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     finally:
         state.restore()
         bpy.data.materials.remove(mat)
-        for ng in groups:
-            if ng.users == 0:
-                for n in ng.nodes:
-                    img = getattr(n, "image", None)
-                    if img is not None and img.name.startswith("LinePose Depth") and img.users <= 1:
-                        n.image = None
-                        bpy.data.images.remove(img)
-                bpy.data.node_groups.remove(ng)
+        _remove_unused_groups(groups)
 
     px = px.reshape(size, size, 4)
-    rgb = px[..., :3]
-    uncovered = rgb[..., 0] > SENTINEL * 0.5
+    linear = px[..., :3]  # (a view: the fill colour below shows in it too)
+    uncovered = linear[..., 0] > SENTINEL * 0.5
     islands = uv_island_mask(obj, uv_map, size)
     covered = islands & ~uncovered
-    fill_lin = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
-    px[uncovered, :3] = fill_lin  # (emitted colours are >= 0 and the bake writes alpha = 1)
-    try:
-        target.colorspace_settings.name = 'Linear Rec.709'
-        target.pixels.foreach_set(px.ravel())
-        save_linear_png(scene, target, out_path)
-    finally:
-        bpy.data.images.remove(target)
-    linear = rgb
-    stem = os.path.splitext(os.path.basename(out_path))[0]
-    image = bpy.data.images.load(out_path, check_existing=False)
-    image.name = stem
-    mask_path = None
-    if opt.mask_path:
-        m = np.repeat(covered[..., None].astype(np.uint8) * np.uint8(255), 3, axis=-1)
-        mimg = _save_png(os.path.splitext(os.path.basename(opt.mask_path))[0], m, opt.mask_path)
-        bpy.data.images.remove(mimg)
-        mask_path = opt.mask_path
+    # the fill colour where no photo sees the texel (emitted colours are >= 0 and the bake writes alpha = 1)
+    px[uncovered, :3] = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
+    image = _save_texture(scene, target, px, out_path)
+    mask_path = _save_mask(covered, opt.mask_path)
     n_isl = int(islands.sum())
     progress(1.0, "done")
     return BakeResult(image=image, path=out_path, mask_path=mask_path,
@@ -432,10 +381,8 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
 def textured_material(obj, image, uv_map: str, name: str | None = None) -> bpy.types.Material:
     """A material showing ``image`` through ``uv_map`` (emission, as photos carry their own lighting), assigned
     to every slot of ``obj``."""
-    mat = bpy.data.materials.new(name or f"{obj.name} Photo Texture")
-    mat.use_nodes = True
+    mat = new_node_material(name or f"{obj.name} Photo Texture")
     nt = mat.node_tree
-    nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     em = nt.nodes.new("ShaderNodeEmission")
     em.location = (-200, 0)

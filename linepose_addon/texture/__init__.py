@@ -1,0 +1,13 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The parts behind ``projection.py`` (the live projection material) and ``bake.py`` (the texture bake).
+
+- ``raster``     pure NumPy: projecting points, near-plane clipping, depth / coverage rasterisation, depth edges
+- ``colour``     pure NumPy: the sRGB transfer functions of the baked PNG
+- ``common``     what every part shares: the errors, ``ProjectionOptions``, the names of the data it leaves
+- ``views``      a photo and its camera (``PhotoView``), its world -> clip matrix, its depth map image
+- ``nodes``      the shader-node builder: one projection node group per photo, the blend of several
+- ``materials``  the projection material on an object and the bookkeeping of its original materials
+- ``uv``         the UV map to bake into (Smart UV Project if asked) and its island mask
+
+This package imports nothing itself, so the pure modules load without bpy.
+"""
