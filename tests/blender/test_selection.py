@@ -37,28 +37,17 @@ def _edit(objs):
     bpy.ops.object.mode_set(mode='EDIT')
 
 
-def _set(ob, verts=(), edges=(), hidden=()):
-    """Select exactly ``verts`` and ``edges`` (with their vertices) of ``ob`` and hide ``hidden`` vertices."""
-    import bmesh  # (importable once bpy is)
-
-    bm = bmesh.from_edit_mesh(ob.data)
-    bm.verts.ensure_lookup_table()
-    bm.edges.ensure_lookup_table()
-    for e in bm.edges:
-        e.select = False
-    for v in bm.verts:
-        v.select = False
-    for i in edges:
-        bm.edges[i].select = True
-        for v in bm.edges[i].verts:
-            v.select = True
-    for i in verts:
-        bm.verts[i].select = True
-    for i in hidden:
-        bm.verts[i].hide = True
-        for e in bm.verts[i].link_edges:
-            e.hide = True
-    bmesh.update_edit_mesh(ob.data)
+def _mark(ob, verts=(), edges=(), hidden=()):
+    """In Object Mode: select exactly ``verts`` and ``edges`` (with their vertices) of ``ob``'s mesh and hide the
+    ``hidden`` vertices with their edges; Edit Mode starts from these flags."""
+    me = ob.data
+    for i, v in enumerate(me.vertices):
+        v.select, v.hide = i in verts, i in hidden
+    for i, e in enumerate(me.edges):
+        e.select = i in edges
+        e.hide = any(k in hidden for k in e.vertices)
+        for k in e.vertices if e.select else ():
+            me.vertices[k].select = True
 
 
 def _world(ob, i):
@@ -70,9 +59,9 @@ def test_world_coordinates_hidden_left_out_several_objects(selection):
     a = _mesh_object("A", Matrix.LocRotScale(Vector((1, 2, 3)), Euler((0.3, -0.2, 1.1)), Vector((2, 2, 2))))
     b = _mesh_object("B", Matrix.Translation((0, 0, 5)))
     c = _mesh_object("C", Matrix.Identity(4))            # stays in Object Mode: not read
+    _mark(a, verts=[4], edges=[0, 1])
+    _mark(b, verts=[0, 3], edges=[2], hidden=[3])         # vertex 3 and its edges 2, 3 hidden, vertex 2 not
     _edit([a, b])
-    _set(a, verts=[4], edges=[0, 1], hidden=[])
-    _set(b, verts=[0, 3], edges=[2], hidden=[3])          # vertex 3 and its edges 2, 3 hidden, vertex 2 not
     assert [o.name for o in selection.edit_mesh_objects(bpy.context)] == ["A", "B"]
     sa, sb = selection.read_selection(bpy.context)
     assert (sa.name, sb.name) == ("A", "B") and c.mode == 'OBJECT'
@@ -96,12 +85,14 @@ def test_the_three_users_agree(linepose, scene, selection):
     a = _mesh_object("A", Matrix.LocRotScale(Vector((0.5, -1, 2)), Euler((0.1, 0.7, -0.4)), Vector((1, 3, 1))))
     img = bpy.data.images.new("img", 64, 48)
     photo = headless.add_photo(scene, image=img)
+    _mark(a, verts=[3])
     _edit([a])
-    _set(a, verts=[3])
     X, name = headless.selected_vertex(bpy.context)
     assert name == "A" and np.allclose(X, selection.selected_points(bpy.context)[0]) \
         and np.allclose(X, _world(a, 3), atol=1e-6)
-    _set(a, edges=[0, 1])                                 # a straight chain: one 3D line, its two ends
+    bpy.ops.object.mode_set(mode='OBJECT')
+    _mark(a, edges=[0, 1])                                # a straight chain: one 3D line, its two ends
+    bpy.ops.object.mode_set(mode='EDIT')
     uids = headless.add_lines_3d_from_edit_mesh(bpy.context, photo)
     ln = photo.lines_3d[0]
     ends, want = np.array([ln.p1, ln.p2]), np.array([_world(a, 0), _world(a, 2)])
