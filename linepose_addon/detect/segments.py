@@ -36,7 +36,7 @@ class DetectOptions:
     """Tuning of :func:`detect_segments`; the defaults are what ``headless.detect_lines`` uses."""
 
     sigma: float = 1.0              #: σ of the Gaussian derivative, px
-    min_contrast: float = 0.03      #: smallest intensity step (0..1) that is an edge
+    min_contrast: float = 0.02      #: smallest intensity step (0..1, linear) that is an edge
     min_length_px: float = 12.0     #: shortest segment kept, px
     link_angle_deg: float = 12.0    #: largest turn between linked neighbouring edge points
     link_offset_px: float = 0.75    #: how far a neighbour may lie off a point's edge line, px
