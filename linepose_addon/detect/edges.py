@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ("EdgePoints", "edge_points", "gradient_threshold", "gray_or_colour")
+__all__ = ("EdgePoints", "edge_points", "gaussian_blur", "gradient_threshold", "gray_or_colour")
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,17 @@ def _correlate(a: np.ndarray, w: np.ndarray, axis: int) -> np.ndarray:
             sl[axis] = slice(k, k + n)
             out += wk * p[tuple(sl)]
     return out
+
+
+def gaussian_blur(a: np.ndarray, sigma: float) -> np.ndarray:
+    """Separable Gaussian blur of the first two axes of ``a`` ((H, W) or (H, W, C)), borders repeated."""
+    smooth, _ = _kernels(sigma)
+    b = np.asarray(a, dtype=np.float32)
+    squeeze = b.ndim == 2
+    if squeeze:
+        b = b[..., None]
+    b = _correlate(_correlate(b, smooth, 0), smooth, 1)
+    return b[..., 0] if squeeze else b
 
 
 def _structure(img: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
