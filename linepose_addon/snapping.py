@@ -131,6 +131,137 @@ def _tls_line(pts: np.ndarray, w: np.ndarray):
     return c, evecs[:, 1]
 
 
+_INLIER_TOL_PX = 0.75   # distance from a line within which an edge point supports it
+
+
+def _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg):
+    """The edge points that may belong to the edge the user meant: strong enough, gradient nearly perpendicular
+    to the drawn segment, within ``search_px`` of it and along its extent (1 px slack).
+
+    Returns None if the search band lies outside the image, else (pts (M,2), mag (M,), t (M,) position along
+    the segment from p1, s (M,) signed distance from it).
+    """
+    h, w = gray.shape[:2]
+    m = search_px + 2.0
+    x0 = int(np.floor(min(p1[0], p2[0]) - m))
+    x1 = int(np.ceil(max(p1[0], p2[0]) + m))
+    y0 = int(np.floor(min(p1[1], p2[1]) - m))
+    y1 = int(np.ceil(max(p1[1], p2[1]) + m))
+    if x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
+        return None
+    pts, normal, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
+    # the peak gradient of a step c blurred by sigma is c / (sqrt(2 pi) sigma)
+    thresh = min_contrast / (np.sqrt(2.0 * np.pi) * max(sigma, 0.5))
+    if not len(pts):
+        return pts, mag, np.zeros(0), np.zeros(0)
+    rel = pts - p1
+    t = rel @ d
+    s = rel @ n
+    cos_ok = np.abs(normal @ n) >= np.cos(np.radians(max_angle_deg + 10.0))
+    sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
+    return pts[sel], mag[sel], t[sel], s[sel]
+
+
+def _ransac_edge(pts, near, tbin, nb, d, length, mid, max_angle_deg):
+    """Deterministic RANSAC for the strongest straight edge through the edge points ``pts`` (M,2).
+
+    Score of a line: per 1-px bin along the segment (``tbin`` (M,) of ``nb``), the strongest inlier's ``near``
+    weight. Returns (best, best_score, scores (H,), offsets (H,)): best = (point (2,), unit direction (2,)
+    oriented like the drawn segment ``d``) or None; scores and signed offsets of ``mid`` from every scored line.
+    """
+    rng = np.random.default_rng(12345)
+    best_score, best = -1.0, None
+    k = len(pts)
+    n_hyp = min(300, k * (k - 1) // 2)
+    ii = rng.integers(0, k, size=(n_hyp, 2))
+    binmax = np.zeros(nb)
+    scores, offsets = [], []
+    for a, b in ii:
+        if a == b:
+            continue
+        dd = pts[b] - pts[a]
+        ln = np.hypot(*dd)
+        if ln < 0.25 * length:
+            continue
+        dd = dd / ln if (pts[b] - pts[a]) @ d >= 0 else -dd / ln   # oriented like the drawn segment
+        if dd @ d < np.cos(np.radians(max_angle_deg)):
+            continue
+        nn = np.array([-dd[1], dd[0]])
+        r = np.abs((pts - pts[a]) @ nn)
+        inl = r <= _INLIER_TOL_PX
+        binmax[:] = 0.0
+        np.maximum.at(binmax, tbin[inl], near[inl])
+        score = binmax.sum()
+        scores.append(score)
+        offsets.append(float((mid - pts[a]) @ nn))
+        if score > best_score:
+            best_score, best = score, (pts[a].copy(), dd)
+    return best, best_score, np.array(scores), np.array(offsets)
+
+
+def _is_ambiguous(best, best_score, scores, offsets, mid, ambiguity):
+    """True if a line more than 1.5 px from the best one scores at least ``ambiguity`` times as much."""
+    if ambiguity >= 1.0:
+        return False
+    nn0 = np.array([-best[1][1], best[1][0]])
+    off0 = float((mid - best[0]) @ nn0)
+    other = np.abs(offsets - off0) > 1.5
+    return bool(np.any(other) and scores[other].max() >= ambiguity * best_score)
+
+
+def _irls_line(pts, mag, c, dd):
+    """Tukey-weighted (scale 1 px, times the gradient magnitude ``mag``) total-least-squares refit of the line
+    through ``c`` (2,) along ``dd`` (2,) to the edge points ``pts`` (M,2), at most 10 rounds.
+
+    Returns (centroid (2,), unit direction (2,)) or None when too few points stay near the line.
+    """
+    for _ in range(10):
+        nn = np.array([-dd[1], dd[0]])
+        r = (pts - c) @ nn
+        scale = 1.0
+        u = r / scale
+        wts = np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0) * mag
+        inl = np.abs(r) <= _INLIER_TOL_PX
+        if wts.sum() <= 0 or inl.sum() < 3:
+            return None
+        c_new, dd_new = _tls_line(pts, wts)
+        if dd_new @ dd < 0:
+            dd_new = -dd_new
+        done = np.hypot(*(c_new - c)) < 1e-4 and abs(dd_new @ dd) > 1 - 1e-10
+        c, dd = c_new, dd_new
+        if done:
+            break
+    return c, dd
+
+
+def _kept(p1, p2, reason):
+    """The segment as drawn, not snapped, with the reason."""
+    return SnapResult(p1.copy(), p2.copy(), False, reason)
+
+
+def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, max_angle_deg):
+    """The drawn endpoints projected onto the fitted line (c, dd), unless too little of the segment is supported
+    by inlier edge points or the line turns or jumps too far: then the segment as drawn, with the reason."""
+    nn = np.array([-dd[1], dd[0]])
+    r = (pts - c) @ nn
+    inl = np.abs(r) <= _INLIER_TOL_PX
+    n_in = int(inl.sum())
+    # coverage of the segment by inlier edge points, in 1-px bins along the drawn segment
+    coverage = np.unique(tbin[inl]).size / nb
+    if n_in < 5 or coverage < min_coverage:
+        return _kept(p1, p2, f"edge covers only {coverage:.0%} of the segment")
+    if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
+        return _kept(p1, p2, "nearest edge turns too far from the drawn segment")
+    q1 = c + ((p1 - c) @ dd) * dd
+    q2 = c + ((p2 - c) @ dd) * dd
+    sh = (float(np.hypot(*(q1 - p1))), float(np.hypot(*(q2 - p2))))
+    if max(sh) > search_px + 1.0:
+        return _kept(p1, p2, "nearest edge is too far from the drawn segment")
+    fit_rms = float(np.sqrt(np.mean(r[inl] ** 2)))
+    return SnapResult(q1, q2, True, f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)",
+                      fit_rms, n_in, sh)
+
+
 def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
                    min_contrast: float = 0.04, max_angle_deg: float = 12.0,
                    min_coverage: float = 0.5, proximity: float = 0.35, ambiguity: float = 0.8) -> SnapResult:
@@ -154,30 +285,16 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
     length = float(np.hypot(*v))
 
     def keep(reason):
-        return SnapResult(p1.copy(), p2.copy(), False, reason)
+        return _kept(p1, p2, reason)
 
     if not np.all(np.isfinite(v)) or length < 6.0:
         return keep("segment shorter than 6 px")
     d = v / length
     n = np.array([-d[1], d[0]])
-    h, w = gray.shape[:2]
-    m = search_px + 2.0
-    x0 = int(np.floor(min(p1[0], p2[0]) - m))
-    x1 = int(np.ceil(max(p1[0], p2[0]) + m))
-    y0 = int(np.floor(min(p1[1], p2[1]) - m))
-    y1 = int(np.ceil(max(p1[1], p2[1]) + m))
-    if x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
+    found = _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg)
+    if found is None:
         return keep("segment outside the image")
-    pts, normal, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
-    # the peak gradient of a step c blurred by sigma is c / (sqrt(2 pi) sigma)
-    thresh = min_contrast / (np.sqrt(2.0 * np.pi) * max(sigma, 0.5))
-    if len(pts):
-        rel = pts - p1
-        t = rel @ d
-        s = rel @ n
-        cos_ok = np.abs(normal @ n) >= np.cos(np.radians(max_angle_deg + 10.0))
-        sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
-        pts, mag, t, s = pts[sel], mag[sel], t[sel], s[sel]
+    pts, mag, t, s = found
     if len(pts) < 5:
         return keep("no clear edge near the segment")
 
@@ -188,81 +305,16 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
     near = mag * np.exp(-0.5 * (s / (proximity * search_px)) ** 2) if proximity > 0 else mag
     nb = max(1, int(np.ceil(length)))
     tbin = np.clip(np.floor(t).astype(int), 0, nb - 1)
-    rng = np.random.default_rng(12345)
-    inl_tol = 0.75
-    best_score, best = -1.0, None
-    k = len(pts)
-    n_hyp = min(300, k * (k - 1) // 2)
-    ii = rng.integers(0, k, size=(n_hyp, 2))
-    binmax = np.zeros(nb)
     mid = p1 + 0.5 * v
-    scores, offsets = [], []
-    for a, b in ii:
-        if a == b:
-            continue
-        dd = pts[b] - pts[a]
-        ln = np.hypot(*dd)
-        if ln < 0.25 * length:
-            continue
-        dd = dd / ln if (pts[b] - pts[a]) @ d >= 0 else -dd / ln   # oriented like the drawn segment
-        if dd @ d < np.cos(np.radians(max_angle_deg)):
-            continue
-        nn = np.array([-dd[1], dd[0]])
-        r = np.abs((pts - pts[a]) @ nn)
-        inl = r <= inl_tol
-        binmax[:] = 0.0
-        np.maximum.at(binmax, tbin[inl], near[inl])
-        score = binmax.sum()
-        scores.append(score)
-        offsets.append(float((mid - pts[a]) @ nn))
-        if score > best_score:
-            best_score, best = score, (pts[a].copy(), dd)
+    best, best_score, scores, offsets = _ransac_edge(pts, near, tbin, nb, d, length, mid, max_angle_deg)
     if best is None:
         return keep("no straight edge along the segment")
-    if ambiguity < 1.0:
-        scores, offsets = np.array(scores), np.array(offsets)
-        nn0 = np.array([-best[1][1], best[1][0]])
-        off0 = float((mid - best[0]) @ nn0)
-        other = np.abs(offsets - off0) > 1.5
-        if np.any(other) and scores[other].max() >= ambiguity * best_score:
-            return keep("two similar edges nearby (ambiguous)")
-    c, dd = best
-    wts = np.ones(k)
-    inl = np.zeros(k, dtype=bool)
-    for _ in range(10):
-        nn = np.array([-dd[1], dd[0]])
-        r = (pts - c) @ nn
-        scale = 1.0
-        u = r / scale
-        wts = np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0) * mag
-        inl = np.abs(r) <= inl_tol
-        if wts.sum() <= 0 or inl.sum() < 3:
-            return keep("no straight edge along the segment")
-        c_new, dd_new = _tls_line(pts, wts)
-        if dd_new @ dd < 0:
-            dd_new = -dd_new
-        done = np.hypot(*(c_new - c)) < 1e-4 and abs(dd_new @ dd) > 1 - 1e-10
-        c, dd = c_new, dd_new
-        if done:
-            break
-    nn = np.array([-dd[1], dd[0]])
-    r = (pts - c) @ nn
-    inl = np.abs(r) <= inl_tol
-    n_in = int(inl.sum())
-    # coverage of the segment by inlier edge points, in 1-px bins along the drawn segment
-    coverage = np.unique(tbin[inl]).size / nb
-    if n_in < 5 or coverage < min_coverage:
-        return keep(f"edge covers only {coverage:.0%} of the segment")
-    if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
-        return keep("nearest edge turns too far from the drawn segment")
-    q1 = c + ((p1 - c) @ dd) * dd
-    q2 = c + ((p2 - c) @ dd) * dd
-    sh = (float(np.hypot(*(q1 - p1))), float(np.hypot(*(q2 - p2))))
-    if max(sh) > search_px + 1.0:
-        return keep("nearest edge is too far from the drawn segment")
-    fit_rms = float(np.sqrt(np.mean(r[inl] ** 2)))
-    return SnapResult(q1, q2, True, f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)",
-                      fit_rms, n_in, sh)
+    if _is_ambiguous(best, best_score, scores, offsets, mid, ambiguity):
+        return keep("two similar edges nearby (ambiguous)")
+    line = _irls_line(pts, mag, *best)
+    if line is None:
+        return keep("no straight edge along the segment")
+    return _checked_result(pts, tbin, nb, *line, p1, p2, d, search_px, min_coverage, max_angle_deg)
 
 
 # --- bpy Image wrapper (duck-typed: no bpy import needed) -------------------------------------------------
