@@ -8,9 +8,11 @@ point, enable, residual, inlier mark, add from vertex / remove) · Solve (live m
 Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in the tooltip.
 """
 
+from dataclasses import dataclass
+
 import bpy
 
-from .operators.draw import STATE
+from .linetool.state import STATE
 from .overlay.common import pair_maps, point_label
 from .properties import LinePoseError, active_photo, photo_intrinsics
 
@@ -94,12 +96,23 @@ class _LinePosePanel:
     bl_category = "LinePose"
 
 
+@dataclass(frozen=True)
+class Ui:
+    """What a section draws from: its panel's layout, the scene's LinePose settings, the active photo (None only
+    for the sections that work without one) and whether the panel is in the Image Editor (else the 3D Viewport)."""
+
+    layout: object
+    settings: object
+    photo: object
+    in_image_editor: bool
+
+
 def _no_photo(layout):
     layout.label(text="Add a photo to start", icon='INFO')
 
 
-def draw_photo(layout, context, photo):
-    settings = context.scene.linepose
+def draw_photo(ui):
+    layout, settings, photo = ui.layout, ui.settings, ui.photo
     row = layout.row()
     row.template_list("LINEPOSE_UL_photos", "", settings, "photos", settings, "active_photo_index", rows=2)
     col = row.column(align=True)
@@ -118,8 +131,9 @@ def draw_photo(layout, context, photo):
     layout.label(text=f"{K.width} × {K.height} px · focal {K.fx:.1f} px", icon='CAMERA_DATA')
 
 
-def draw_intrinsics(layout, context, photo):
-    box = layout.column()
+def draw_intrinsics(ui):
+    photo = ui.photo
+    box = ui.layout.column()
     box.prop(photo, "focal_unit", expand=True)
     if photo.focal_unit == 'MM':
         box.prop(photo, "focal_mm")
@@ -136,10 +150,10 @@ def draw_intrinsics(layout, context, photo):
         r.prop(photo, "cy")
 
 
-def draw_lines(layout, context, photo):
-    settings = context.scene.linepose
+def draw_lines(ui):
+    layout, settings, photo = ui.layout, ui.settings, ui.photo
     row = layout.row(align=True)
-    if context.area.type == 'IMAGE_EDITOR':
+    if ui.in_image_editor:
         row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=STATE["running"],
                      text="Drawing (Esc)" if STATE["running"] else "Draw Lines")
     else:
@@ -155,14 +169,16 @@ def draw_lines(layout, context, photo):
                     icon='EDGESEL')
 
 
-def draw_lines_3d(layout, context, photo):
-    row = layout.row()
+def draw_lines_3d(ui):
+    photo = ui.photo
+    row = ui.layout.row()
     row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=2)
     col = row.column(align=True)
     col.operator("linepose.remove_line_3d", text="", icon='REMOVE')
 
 
-def draw_pairs(layout, context, photo):
+def draw_pairs(ui):
+    layout, photo = ui.layout, ui.photo
     col = layout.column(align=True)
     col.operator("linepose.pair_selected_edge", icon='LINKED')
     col.operator("linepose.pair", text="Pair Active 2D + Active 3D Line", icon='LINKED')
@@ -177,9 +193,10 @@ def draw_pairs(layout, context, photo):
     col.operator("linepose.move_pair", text="", icon='TRIA_DOWN').direction = 'DOWN'
 
 
-def draw_points(layout, context, photo):
+def draw_points(ui):
+    layout, photo = ui.layout, ui.photo
     layout.operator("linepose.add_point_pair", icon='VERTEXSEL')
-    if context.area.type == 'IMAGE_EDITOR':
+    if ui.in_image_editor:
         layout.label(text="Line tool: Ctrl+click = point at the selected vertex", icon='INFO')
     n_on = sum(1 for p in photo.points if p.enabled)
     layout.label(text=f"Point pairs: {len(photo.points)} ({n_on} enabled)")
@@ -195,8 +212,8 @@ def draw_points(layout, context, photo):
         box.prop(pt, "p3d", text="World")
 
 
-def draw_solve(layout, context, photo):
-    settings = context.scene.linepose
+def draw_solve(ui):
+    layout, settings, photo = ui.layout, ui.settings, ui.photo
     row = layout.row(align=True)
     row.scale_y = 1.4
     row.operator("linepose.solve", icon='PLAY')
@@ -220,7 +237,8 @@ def draw_solve(layout, context, photo):
         box.label(text=f"focal {photo.solved_fx:.1f} px (fixed)")
 
 
-def draw_camera(layout, context, photo):
+def draw_camera(ui):
+    layout, photo = ui.layout, ui.photo
     col = layout.column(align=True)
     col.operator("linepose.create_camera", icon='OUTLINER_OB_CAMERA')
     col.operator("linepose.look_through", icon='VIEW_CAMERA')
@@ -236,8 +254,8 @@ def draw_camera(layout, context, photo):
             col.operator(op)
 
 
-def draw_io(layout, context, photo):
-    row = layout.row(align=True)
+def draw_io(ui):
+    row = ui.layout.row(align=True)
     row.operator("linepose.import_pairs", icon='IMPORT')
     row.operator("linepose.export_pairs", icon='EXPORT')
 
@@ -248,7 +266,7 @@ def _panel_draw(fn, needs_photo):
         if needs_photo and photo is None:
             _no_photo(self.layout)
             return
-        fn(self.layout, context, photo)
+        fn(Ui(self.layout, context.scene.linepose, photo, context.area.type == 'IMAGE_EDITOR'))
     return draw
 
 

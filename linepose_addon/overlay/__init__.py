@@ -22,10 +22,10 @@ def _safe(fn):
 @persistent
 def _on_load_post(*_args):
     from .. import snapping
-    from ..operators.draw import STATE
+    from ..linetool import state
     from . import timing
 
-    STATE.update(running=False, hover_uid=None, hover_end=None, last_snap="")
+    state.reset()
     snapping.clear_cache()
     timing.reset()
 

@@ -15,6 +15,7 @@ from gpu_extras.batch import batch_for_shader
 
 from ...solver import Intrinsics
 from ...solver.geometry import project_points
+from ..linetool.state import STATE
 from ..properties import active_photo
 from . import common, timing
 
@@ -128,8 +129,6 @@ def point_reprojections(photo):
 
 def _add_points(photo, region, size, ui, add, texts):
     """The point pairs' markers (and reprojections after a solve) into the overlay's layers / texts."""
-    from ..operators.draw import STATE
-
     to_reg = common.image_to_region
     marks = {}
     for i, uv, res, inlier, enabled in point_reprojections(photo):
@@ -176,8 +175,6 @@ def draw_image_overlay():
 
 
 def _draw(context):
-    from ..operators.draw import STATE
-
     space = context.space_data
     region = context.region
     photo = active_photo(context)
@@ -186,19 +183,44 @@ def _draw(context):
     size = photo.image.size[:]
     if size[0] <= 0 or size[1] <= 0:
         return
-    to_reg = common.image_to_region
-    by2, _by3 = common.pair_maps(photo)
     ui = context.preferences.view.ui_scale
     gpu.state.blend_set('ALPHA')
-
-    # segments are batched per style (one draw call per colour / width), texts drawn after the lines
-    layers = {}
-
-    def add(layer, color, width, alpha, seg):
-        layers.setdefault((layer, tuple(color[:3]), width, alpha), []).append(seg)
-
+    layers = _Layers()
     texts = []
-    # reprojected 3D lines first (under the drawn ones)
+    _add_reprojections(photo, region, size, ui, layers.add, texts)   # under the drawn lines
+    handles = _add_lines(photo, region, size, ui, layers.add, texts)
+    _add_points(photo, region, size, ui, layers.add, texts)
+    layers.draw()
+    for t in texts:
+        text(*t)
+    if STATE["running"]:
+        _draw_tool_marks(photo, region, size, ui, *handles)
+    if photo.solved:
+        text(10 * ui, 30 * ui,
+             f"RMS {photo.rms_px:.2f} px · {photo.n_inliers}/"
+             f"{sum(p.enabled for p in photo.pairs) + sum(p.enabled for p in photo.points)} inliers",
+             (1, 1, 1), int(13 * ui))
+    gpu.state.blend_set('NONE')
+
+
+class _Layers:
+    """Segments batched per style: one draw call per (layer, colour, width, alpha), lower layers first."""
+
+    def __init__(self):
+        self._segs = {}
+
+    def add(self, layer, color, width, alpha, seg):
+        self._segs.setdefault((layer, tuple(color[:3]), width, alpha), []).append(seg)
+
+    def draw(self):
+        for (_layer, color, width, alpha), segs in sorted(self._segs.items(), key=lambda kv: kv[0][0]):
+            draw_segments(segs, color, width, alpha)
+
+
+def _add_reprojections(photo, region, size, ui, add, texts):
+    """The paired 3D lines projected through the solved camera, each with its residual (outliers red, disabled
+    pairs dimmed and "off")."""
+    to_reg = common.image_to_region
     for _i, uv, res, inlier, enabled in reprojections(photo):
         a = to_reg(region, size, *uv[0])
         b = to_reg(region, size, *uv[1])
@@ -207,6 +229,12 @@ def _draw(context):
         mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
         texts.append((mx + 6 * ui, my - 16 * ui, label, col, int(11 * ui)))
 
+
+def _add_lines(photo, region, size, ui, add, texts):
+    """The 2D lines (outlined; the active one white-rimmed; pair colour, dimmed if the pair is disabled) with
+    their pair numbers. Returns (handles, selected handles): the endpoints in region pixels, for the tool."""
+    to_reg = common.image_to_region
+    by2, _by3 = common.pair_maps(photo)
     active_i = photo.active_line_2d_index
     handles, handles_sel = [], []
     for k, line in enumerate(photo.lines_2d):
@@ -224,29 +252,28 @@ def _draw(context):
         add(3, col, 2.5 * ui, 1.0 if enabled else 0.45, (a, b))
         (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
         if pi is not None:
-            mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
-            dx, dy = b[0] - a[0], b[1] - a[1]
-            ln = max(1e-6, (dx * dx + dy * dy) ** 0.5)
-            nx, ny = -dy / ln, dx / ln
-            texts.append((mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui)))
-    _add_points(photo, region, size, ui, add, texts)
-    for (_layer, color, width, alpha), segs in sorted(layers.items(), key=lambda kv: kv[0][0]):
-        draw_segments(segs, color, width, alpha)
-    for t in texts:
-        text(*t)
-    if STATE["running"]:
-        draw_segments(squares(handles, 3.5 * ui), (1, 1, 1), 1.5 * ui, alpha=0.8)
-        draw_segments(squares(handles_sel, 4.5 * ui), (1, 1, 0.2), 2.0 * ui)
-        if STATE["hover_end"] in (1, 2):
-            for line in photo.lines_2d:
-                if line.uid == STATE["hover_uid"]:
-                    p = line.p1 if STATE["hover_end"] == 1 else line.p2
-                    draw_segments(squares([to_reg(region, size, *p)], 7.0 * ui), (1, 1, 0.2), 2.0 * ui)
-        text(10 * ui, 10 * ui, "LinePose line tool" + (f" — {STATE['last_snap']}" if STATE["last_snap"] else ""),
-             (1, 1, 1), int(12 * ui))
-    if photo.solved:
-        text(10 * ui, 30 * ui,
-             f"RMS {photo.rms_px:.2f} px · {photo.n_inliers}/"
-             f"{sum(p.enabled for p in photo.pairs) + sum(p.enabled for p in photo.points)} inliers",
-             (1, 1, 1), int(13 * ui))
-    gpu.state.blend_set('NONE')
+            texts.append(_pair_number(a, b, pi, col, ui))
+    return handles, handles_sel
+
+
+def _pair_number(a, b, pi, col, ui):
+    """The text of pair number ``pi + 1`` beside the middle of the region segment a-b (on its left normal)."""
+    mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    ln = max(1e-6, (dx * dx + dy * dy) ** 0.5)
+    nx, ny = -dy / ln, dx / ln
+    return (mx + 9 * ui * nx - 4 * ui, my + 9 * ui * ny - 5 * ui, str(pi + 1), col, int(15 * ui))
+
+
+def _draw_tool_marks(photo, region, size, ui, handles, handles_sel):
+    """While the line tool runs: end handles (selected ones yellow), the hovered end, the tool's status line."""
+    draw_segments(squares(handles, 3.5 * ui), (1, 1, 1), 1.5 * ui, alpha=0.8)
+    draw_segments(squares(handles_sel, 4.5 * ui), (1, 1, 0.2), 2.0 * ui)
+    if STATE["hover_end"] in (1, 2):
+        for line in photo.lines_2d:
+            if line.uid == STATE["hover_uid"]:
+                p = line.p1 if STATE["hover_end"] == 1 else line.p2
+                draw_segments(squares([common.image_to_region(region, size, *p)], 7.0 * ui), (1, 1, 0.2),
+                              2.0 * ui)
+    text(10 * ui, 10 * ui, "LinePose line tool" + (f" — {STATE['last_snap']}" if STATE["last_snap"] else ""),
+         (1, 1, 1), int(12 * ui))
