@@ -6,6 +6,9 @@ residual and inlier mark, pair / reorder / disable / remove) · Point Pairs (und
 point, enable, residual, inlier mark, add from vertex / remove) · Solve (live mode, result with σ) · Camera
 (create / update, look through) · Texture (only if the texture operators are registered) · Import / Export.
 Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in the tooltip.
+
+Each section is a function of a :class:`Ui` (layout, settings, photo, which editor); ``_SECTIONS`` makes one
+panel of it in each editor. The Draw Lines button reads the running tool from ``linetool.state``.
 """
 
 from dataclasses import dataclass
