@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Helpers shared by the Blender tests (imported as a plain module; tests/blender is on sys.path)."""
+"""Helpers shared by the Blender tests (a plain module: pytest puts tests/blender, the folder of its conftest.py,
+on sys.path)."""
 
+import importlib
 import json
 import os
 import shutil
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -61,14 +64,53 @@ def state(scene):
 
 def add_paired_lines(photo, lines_2d, lines_3d):
     """Add each (2D, 3D) line to ``photo`` (uids 1, 2, …) and pair them through the real operator."""
-    import bpy
-
     for i, (a, b) in enumerate(zip(lines_2d, lines_3d, strict=True)):
         l2, l3 = photo.lines_2d.add(), photo.lines_3d.add()
         l2.uid, l2.p1, l2.p2 = i + 1, a[0].tolist(), a[1].tolist()
         l3.uid, l3.p1, l3.p2 = i + 1, b[0].tolist(), b[1].tolist()
         photo.active_line_2d_index = photo.active_line_3d_index = i
         assert bpy.ops.linepose.pair() == {'FINISHED'}
+
+
+@dataclass(frozen=True)
+class SyntheticPhoto:
+    """A photo made from a ``solver.synthetic`` problem.
+
+    photo: the LinePose photo (a generated image of the problem's size, focal length in pixels);
+    problem: the ``solver.synthetic.Problem`` with the truth (``R``, ``t``, ``K``, ``lines_2d`` (N, 2, 2),
+    ``lines_3d`` (N, 2, 3), ``points_2d`` (M, 2), ``points_3d`` (M, 3)).
+    """
+
+    photo: object
+    problem: object
+
+
+def synthetic_photo(linepose, scene, width, height, fx, *, cx=None, cy=None, n_lines=0, n_points=0, seed=0,
+                    min_px=60.0, add_lines=True, name="synthetic"):
+    """Add a photo of an exact (noise-free) ``solver.synthetic.random_problem`` through the operators.
+
+    The problem has ``n_lines`` line pairs and ``n_points`` point pairs (``seed`` for its random generator,
+    ``min_px`` the shortest projected edge). The photo is a new ``width`` × ``height`` image added with
+    ``linepose.add_photo_from_image``; its focal length is ``fx`` px, its principal point (cx, cy) when given
+    (default: the image centre). With ``add_lines`` the problem's lines are added and paired with
+    ``linepose.pair`` (:func:`add_paired_lines`); point pairs are never added (tests add them themselves).
+    The solver and its types are the installed add-on's (``linepose.solver``). Returns a :class:`SyntheticPhoto`.
+    """
+    solver = linepose.solver
+    synthetic = importlib.import_module(solver.__name__ + ".synthetic")
+    K = solver.Intrinsics(width=width, height=height, fx=fx, cx=cx, cy=cy)
+    problem = synthetic.random_problem(np.random.default_rng(seed), n_lines, sigma=0.0, K=K, n_points=n_points,
+                                       min_px=min_px)
+    img = bpy.data.images.new(name, width, height)
+    assert bpy.ops.linepose.add_photo_from_image(image=img.name) == {'FINISHED'}
+    photo = scene.linepose.photos[scene.linepose.active_photo_index]
+    photo.focal_unit, photo.focal_px = 'PX', fx
+    if cx is not None or cy is not None:
+        photo.use_custom_principal_point = True
+        photo.cx, photo.cy = K.cx, K.cy
+    if add_lines:
+        add_paired_lines(photo, problem.lines_2d, problem.lines_3d)
+    return SyntheticPhoto(photo, problem)
 
 
 def select_edges_on_segments(obj, segments, tol=1e-4):

@@ -7,14 +7,7 @@ import shutil
 
 import bpy
 import pytest
-from lp_helpers import copy_sample, enter_edit_mode, state
-
-
-@pytest.fixture
-def sample(linepose, tmp_path):
-    d = copy_sample(tmp_path)
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(d, "building.blend"))
-    return d
+from lp_helpers import enter_edit_mode, state
 
 
 def _photo_with_pairs(d, n=None):

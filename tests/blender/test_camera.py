@@ -31,34 +31,6 @@ CASES = {
 }
 
 
-def _problem(linepose, width, height, fx, cx, cy, seed):
-    S = linepose.solver
-    from importlib import import_module
-
-    synthetic = import_module(S.__name__ + ".synthetic")
-    K = S.Intrinsics(width=width, height=height, fx=fx, cx=cx, cy=cy)
-    return K, synthetic.random_problem(np.random.default_rng(seed), 10, sigma=0.0, K=K)
-
-
-def _solved_photo(linepose, scene, K, prob):
-    """A photo with the problem's lines and pairs, solved through the add-on; returns (photo, result)."""
-    headless = linepose.linepose_addon.headless
-    img = bpy.data.images.new("synthetic", K.width, K.height)
-    photo = headless.add_photo(scene, image=img)
-    photo.focal_unit = 'PX'
-    photo.focal_px = K.fx
-    photo.use_custom_principal_point = True
-    photo.cx, photo.cy = K.cx, K.cy
-    for i, (a, b) in enumerate(zip(prob.lines_2d, prob.lines_3d, strict=True)):
-        l2 = photo.lines_2d.add()
-        l2.uid, l2.p1, l2.p2 = i + 1, a[0].tolist(), a[1].tolist()
-        l3 = photo.lines_3d.add()
-        l3.uid, l3.p1, l3.p2 = i + 1, b[0].tolist(), b[1].tolist()
-        headless.pair_lines(photo, i + 1, i + 1)
-    res = headless.solve_photo(scene, photo)
-    return photo, res
-
-
 def _blender_pixels(scene, cam, X):
     W, H = scene.render.resolution_x, scene.render.resolution_y
     out = []
@@ -69,10 +41,11 @@ def _blender_pixels(scene, cam, X):
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_world_to_camera_view_matches_solver(linepose, scene, case):
+def test_world_to_camera_view_matches_solver(linepose, scene, synthetic_photo, case):
     width, height, fx, cx, cy = CASES[case]
-    K, prob = _problem(linepose, width, height, fx, cx, cy, seed=list(CASES).index(case) + 1)
-    photo, res = _solved_photo(linepose, scene, K, prob)
+    sp = synthetic_photo(width, height, fx, cx=cx, cy=cy, n_lines=10, seed=list(CASES).index(case) + 1)
+    photo, prob = sp.photo, sp.problem
+    res = linepose.linepose_addon.headless.solve_photo(scene, photo)
     assert res.rms_px < 1e-3
     cam = linepose.linepose_addon.camera.create_or_update_camera(scene, photo)
     assert scene.camera == cam
@@ -178,16 +151,15 @@ def _pick_markers(prob, res, K, geometry, n=8, min_sep=14.0, margin=8.0):
 
 
 @pytest.mark.parametrize("case", list(RENDER_CASES))
-def test_cycles_render_matches_solver(linepose, scene, case, tmp_path):
+def test_cycles_render_matches_solver(linepose, scene, synthetic_photo, case, tmp_path):
     width, height, fx, cx, cy = RENDER_CASES[case]
     from importlib import import_module
 
-    synthetic = import_module(linepose.solver.__name__ + ".synthetic")
-    K = linepose.solver.Intrinsics(width=width, height=height, fx=fx, cx=cx, cy=cy)
     # short segments (>= 12 px) on these small frames
     seed = 11 + list(RENDER_CASES).index(case)
-    prob = synthetic.random_problem(np.random.default_rng(seed), 24, sigma=0.0, K=K, min_px=12.0)
-    photo, res = _solved_photo(linepose, scene, K, prob)
+    sp = synthetic_photo(width, height, fx, cx=cx, cy=cy, n_lines=24, seed=seed, min_px=12.0)
+    photo, prob, K = sp.photo, sp.problem, sp.problem.K
+    res = linepose.linepose_addon.headless.solve_photo(scene, photo)
     cam = linepose.linepose_addon.camera.create_or_update_camera(scene, photo)
     geometry = import_module(linepose.solver.__name__ + ".geometry")
     X, uv, z = _pick_markers(prob, res, K, geometry)

@@ -2,24 +2,11 @@
 """Photos, pairs, focal estimation and look-through through the operators."""
 
 import os
-from importlib import import_module
 
 import bpy
 import numpy as np
 import pytest
-from lp_helpers import add_paired_lines, copy_sample, load_json
-
-
-def _synthetic_photo(linepose, scene, name, width, height, fx, seed, n=12):
-    synthetic = import_module(linepose.solver.__name__ + ".synthetic")
-    K = linepose.solver.Intrinsics(width=width, height=height, fx=fx)
-    prob = synthetic.random_problem(np.random.default_rng(seed), n, sigma=0.0, K=K)
-    img = bpy.data.images.new(name, width, height)
-    assert bpy.ops.linepose.add_photo_from_image(image=img.name) == {'FINISHED'}
-    photo = scene.linepose.photos[scene.linepose.active_photo_index]
-    photo.focal_unit, photo.focal_px = 'PX', fx
-    add_paired_lines(photo, prob.lines_2d, prob.lines_3d)
-    return photo, prob
+from lp_helpers import load_json
 
 
 def test_pair_repair_and_unpair(scene):
@@ -48,10 +35,10 @@ def test_pair_repair_and_unpair(scene):
     assert len(photo.pairs) == 0 and [ln.uid for ln in photo.lines_2d] == [1, 3]
 
 
-def test_several_photos_each_with_its_camera_and_look_through(linepose, scene):
-    _synthetic_photo(linepose, scene, "land", 320, 240, 300.0, seed=1)
+def test_several_photos_each_with_its_camera_and_look_through(scene, synthetic_photo):
+    synthetic_photo(320, 240, 300.0, n_lines=12, seed=1, name="land")
     assert bpy.ops.linepose.solve() == {'FINISHED'}
-    _synthetic_photo(linepose, scene, "port", 240, 320, 280.0, seed=2)
+    synthetic_photo(240, 320, 280.0, n_lines=12, seed=2, name="port")
     assert bpy.ops.linepose.solve() == {'FINISHED'}
     settings = scene.linepose
     p1, p2 = settings.photos  # (fresh references: adding to a collection may move its items)
@@ -68,10 +55,9 @@ def test_several_photos_each_with_its_camera_and_look_through(linepose, scene):
     assert bpy.data.objects.get("LinePose land") is not None
 
 
-def test_estimate_focal_on_the_sample(linepose, tmp_path):
-    d = copy_sample(tmp_path)
+def test_estimate_focal_on_the_sample(sample):
+    d = sample
     truth = load_json(os.path.join(d, "truth.json"))["cameras"]["photo2"]
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(d, "building.blend"))
     scene = bpy.context.scene
     bpy.ops.linepose.add_photo(filepath=os.path.join(d, truth["photo"]))
     photo = scene.linepose.photos[0]

@@ -10,7 +10,7 @@ from importlib import import_module
 import bpy
 import numpy as np
 import pytest
-from lp_helpers import add_paired_lines, load_json, rna_snapshot, state
+from lp_helpers import load_json, rna_snapshot, state
 
 ADDON = "bl_ext.user_default.linepose"
 W, H, FX = 640, 480, 520.0
@@ -18,22 +18,6 @@ W, H, FX = 640, 480, 520.0
 
 def _headless():
     return import_module(ADDON + ".linepose_addon.headless")
-
-
-def _problem(linepose, seed, n_lines, n_points):
-    synthetic = import_module(linepose.solver.__name__ + ".synthetic")
-    K = linepose.solver.Intrinsics(width=W, height=H, fx=FX)
-    return synthetic.random_problem(np.random.default_rng(seed), n_lines, sigma=0.0, K=K, n_points=n_points)
-
-
-def _photo(scene, name="img"):
-    img = bpy.data.images.new(name, W, H)
-    assert bpy.ops.linepose.add_photo_from_image(image=img.name) == {'FINISHED'}
-    photo = scene.linepose.photos[scene.linepose.active_photo_index]
-    photo.focal_unit, photo.focal_px = 'PX', FX
-    return photo
-
-
 
 
 def _write_pairs(path, prob, points_2d, points_3d):
@@ -50,11 +34,11 @@ AWKWARD_2D = [(123.456789012345, 98.7654321098765), (0.1, 479.9), (320.00000001,
 AWKWARD_3D = [(1.23456789012345, -2.718281828459045, 10.1), (math.pi, 1e-9, -7.000000001), (0.3, 0.2, 0.1)]
 
 
-def test_import_export_round_trip_keeps_points_exactly(linepose, scene, tmp_path):
-    prob = _problem(linepose, 3, 8, 0)
+def test_import_export_round_trip_keeps_points_exactly(synthetic_photo, tmp_path):
+    sp = synthetic_photo(W, H, FX, n_lines=8, seed=3, add_lines=False, name="img")
+    photo, prob = sp.photo, sp.problem
     src, out = str(tmp_path / "in.json"), str(tmp_path / "out.json")
     _write_pairs(src, prob, AWKWARD_2D, AWKWARD_3D)
-    photo = _photo(scene)
     assert bpy.ops.linepose.import_pairs(filepath=src) == {'FINISHED'}
     assert len(photo.points) == 3 and len(photo.pairs) == 8
     assert [pt.source for pt in photo.points] == ["import"] * 3
@@ -75,10 +59,9 @@ def test_import_export_round_trip_keeps_points_exactly(linepose, scene, tmp_path
     assert len(photo.points) == 3
 
 
-def test_solve_with_three_lines_and_two_points_matches_truth(linepose, scene):
-    prob = _problem(linepose, 11, 3, 2)
-    photo = _photo(scene)
-    add_paired_lines(photo, prob.lines_2d, prob.lines_3d)
+def test_solve_with_three_lines_and_two_points_matches_truth(synthetic_photo):
+    sp = synthetic_photo(W, H, FX, n_lines=3, n_points=2, seed=11, name="img")
+    photo, prob = sp.photo, sp.problem
     hl = _headless()
     with pytest.raises(RuntimeError, match="at least 4 pairs"):
         bpy.ops.linepose.solve()            # 3 lines alone are too few
@@ -105,9 +88,9 @@ def test_solve_with_three_lines_and_two_points_matches_truth(linepose, scene):
     assert photo.points[1].inlier and photo.n_inliers == 4
 
 
-def test_solve_and_export_from_point_pairs_only(linepose, scene, tmp_path):
-    prob = _problem(linepose, 4, 3, 8)
-    photo = _photo(scene)
+def test_solve_and_export_from_point_pairs_only(synthetic_photo, tmp_path):
+    sp = synthetic_photo(W, H, FX, n_lines=3, n_points=8, seed=4, add_lines=False, name="img")
+    photo, prob = sp.photo, sp.problem
     for a, b in zip(prob.points_2d, prob.points_3d):
         _headless().add_point_pair(photo, a.tolist(), b.tolist())
     assert bpy.ops.linepose.solve() == {'FINISHED'}     # no line pairs: 8 point pairs are enough
@@ -120,8 +103,8 @@ def test_solve_and_export_from_point_pairs_only(linepose, scene, tmp_path):
     assert d["pairs"] == [] and len(d["points"]) == 8
 
 
-def test_point_from_the_selected_vertex_in_world_coordinates(linepose, scene):
-    photo = _photo(scene)
+def test_point_from_the_selected_vertex_in_world_coordinates(scene, synthetic_photo):
+    photo = synthetic_photo(W, H, FX, name="img").photo
     me = bpy.data.meshes.new("m")
     me.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1), (0, 2)], [])
     obj = bpy.data.objects.new("Thing", me)
@@ -153,11 +136,11 @@ def test_point_from_the_selected_vertex_in_world_coordinates(linepose, scene):
     bpy.ops.object.mode_set(mode='OBJECT')
 
 
-def test_save_and_reload_keeps_points(linepose, scene, tmp_path):
-    prob = _problem(linepose, 5, 6, 0)
+def test_save_and_reload_keeps_points(scene, synthetic_photo, tmp_path):
+    sp = synthetic_photo(W, H, FX, n_lines=6, seed=5, add_lines=False, name="img")
+    photo, prob = sp.photo, sp.problem
     src = str(tmp_path / "in.json")
     _write_pairs(src, prob, AWKWARD_2D, AWKWARD_3D)
-    photo = _photo(scene)
     photo.image.pack()  # generated image: keep its pixels (size) in the file
     assert bpy.ops.linepose.import_pairs(filepath=src) == {'FINISHED'}
     photo.points[1].enabled = False
@@ -181,9 +164,10 @@ def test_save_and_reload_keeps_points(linepose, scene, tmp_path):
     assert photo.points[0].residual_px > 0.0 or photo.points[0].inlier
 
 
-def test_bad_point_input_changes_nothing(linepose, scene, tmp_path):
+def test_bad_point_input_changes_nothing(scene, synthetic_photo, tmp_path):
     hl = _headless()
-    photo = _photo(scene)
+    sp = synthetic_photo(W, H, FX, n_lines=6, seed=2, add_lines=False, name="img")
+    photo = sp.photo
     hl.add_point_pair(photo, (5.0, 6.0), (1.0, 2.0, 3.0), "a")
     before = state(scene)
     for p2, p3, msg in [((float("nan"), 1.0), (0, 0, 0), "finite"),
@@ -218,26 +202,25 @@ def test_bad_point_input_changes_nothing(linepose, scene, tmp_path):
     bpy.ops.object.mode_set(mode='OBJECT')
 
     # a malformed point in a pairs file: import refuses, the photo keeps its lines and points
-    prob = _problem(linepose, 2, 6, 0)
     src = str(tmp_path / "bad.json")
-    _write_pairs(src, prob, [(1.0, 2.0)], [(1.0, 2.0)])          # world point with 2 numbers
+    _write_pairs(src, sp.problem, [(1.0, 2.0)], [(1.0, 2.0)])          # world point with 2 numbers
     before = state(scene)
     with pytest.raises(RuntimeError, match="point 0 'world'"):
         bpy.ops.linepose.import_pairs(filepath=src)
     assert state(scene) == before
 
 
-def test_poll_messages(scene):
-    _photo(scene)
+def test_poll_messages(synthetic_photo):
+    synthetic_photo(W, H, FX, name="img")
     with pytest.raises(RuntimeError, match="No point pairs"):
         bpy.ops.linepose.remove_point_pair()
     with pytest.raises(RuntimeError, match="Enter Edit Mode"):
         bpy.ops.linepose.add_point_pair()
 
 
-def test_unregister_removes_point_classes(linepose, scene, tmp_path):
+def test_unregister_removes_point_classes(synthetic_photo, tmp_path):
     addon_utils = import_module("addon_utils")   # (importable only once bpy is)
-    photo = _photo(scene)
+    photo = synthetic_photo(W, H, FX, name="img").photo
     photo.image.pack()
     _headless().add_point_pair(photo, (5.0, 6.0), (1.0, 2.0, 3.0), "a")
     path = str(tmp_path / "p.blend")

@@ -37,7 +37,8 @@ def _addon_handlers():
     return found
 
 
-def test_core_operators_present_and_undoable(linepose):
+@pytest.mark.usefixtures("linepose")
+def test_core_operators_present_and_undoable():
     for op, undo in CORE_OPERATORS.items():
         cls = getattr(bpy.types, f"LINEPOSE_OT_{op}", None)
         assert cls is not None, op
@@ -53,13 +54,15 @@ def test_core_operators_present_and_undoable(linepose):
     ("create_camera", "No photo"),
     ("export_pairs", "No photo"),
 ])
-def test_disabled_operators_say_why(scene, op, message):
+@pytest.mark.usefixtures("scene")
+def test_disabled_operators_say_why(op, message):
     assert not getattr(bpy.ops.linepose, op).poll()
     with pytest.raises(RuntimeError, match=message):
         getattr(bpy.ops.linepose, op)()
 
 
-def test_poll_messages_with_a_photo(scene):
+@pytest.mark.usefixtures("scene")
+def test_poll_messages_with_a_photo():
     img = bpy.data.images.new("img", 64, 48)
     assert bpy.ops.linepose.add_photo_from_image(image=img.name) == {'FINISHED'}
     with pytest.raises(RuntimeError, match="No enabled pairs"):
@@ -72,7 +75,8 @@ def test_poll_messages_with_a_photo(scene):
         bpy.ops.linepose.pair()
 
 
-def test_unregister_removes_everything_and_register_restores(linepose, scene):
+@pytest.mark.usefixtures("scene")
+def test_unregister_removes_everything_and_register_restores(linepose):
     classes = _all_classes(linepose)
     assert classes and all(c.is_registered for c in classes)
     assert hasattr(bpy.types.Scene, "linepose")

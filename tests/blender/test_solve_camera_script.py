@@ -32,7 +32,8 @@ def _check_saved(path, truth):
     ([], "installed linepose-0.1.0.zip as bl_ext.user_default.linepose"),
     (["--from-repo"], "registered from the source tree"),
 ])
-def test_wheel_mode_saves_the_active_camera(linepose, tmp_path, extra, how):
+@pytest.mark.usefixtures("linepose")
+def test_wheel_mode_saves_the_active_camera(tmp_path, extra, how):
     d = copy_sample(tmp_path)
     truth = load_json(os.path.join(d, "truth.json"))["cameras"]["photo"]
     out = os.path.join(str(tmp_path), "out.blend")
@@ -69,7 +70,8 @@ def test_wheel_mode_bad_input_exit_2(tmp_path, args, message):
 
 
 @pytest.mark.skipif(shutil.which("blender") is None, reason="no blender executable on PATH")
-def test_blender_background_mode(linepose, tmp_path):
+@pytest.mark.usefixtures("linepose")
+def test_blender_background_mode(tmp_path):
     d = copy_sample(tmp_path)
     truth = load_json(os.path.join(d, "truth.json"))["cameras"]["photo"]
     out = os.path.join(str(tmp_path), "out.blend")

@@ -10,27 +10,24 @@
 """
 
 import os
-import sys
 
 import bpy
+import make_sample  # examples/make_sample.py: the sample's truth helpers (texel positions, ray-cast visibility)
 import numpy as np
 import pytest
-from lp_helpers import ROOT, copy_sample, load_json
+from lp_helpers import load_json
 from mathutils import Matrix, Vector
-
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-import make_sample  # noqa: E402  (the sample's truth helpers: texel positions, ray-cast visibility)
-
-PKG = "bl_ext.user_default.linepose"
 
 
 @pytest.fixture
 def mods(linepose):
     import importlib
 
-    out = {n: importlib.import_module(f"{PKG}.linepose_addon.{n}") for n in ("projection", "bake", "camera")}
-    out["solver"] = importlib.import_module(f"{PKG}.solver")
-    importlib.import_module(f"{PKG}.solver.geometry")
+    pkg = linepose.__name__
+    names = ("projection", "bake", "camera", "headless")
+    out = {n: importlib.import_module(f"{pkg}.linepose_addon.{n}") for n in names}
+    out["solver"] = importlib.import_module(f"{pkg}.solver")
+    importlib.import_module(f"{pkg}.solver.geometry")
     return out
 
 
@@ -115,9 +112,8 @@ def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H
 # --- the sample -------------------------------------------------------------------------------------------
 
 @pytest.fixture
-def sample_scene(mods, tmp_path):
-    d = copy_sample(tmp_path)
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(d, "building.blend"))
+def sample_scene(mods, sample):
+    d = sample
     scene = bpy.context.scene
     truth = load_json(os.path.join(d, "truth.json"))
     views = {}
@@ -187,11 +183,9 @@ def test_sample_bake_matches_true_texture_and_respects_occlusion(mods, sample_sc
 
 def test_bake_from_the_solved_camera_is_as_good_as_from_the_true_one(mods, sample_scene, tmp_path):
     """The shipped pairs (0.7 px noise) -> solve -> camera -> bake, against the bake from the true camera."""
-    import importlib
-
     d, scene, obj, views, truth = sample_scene
     bake = mods["bake"]
-    headless = importlib.import_module(f"{PKG}.linepose_addon.headless")
+    headless = mods["headless"]
     photo = headless.add_photo(scene, os.path.join(d, "photo.jpg"))
     headless.import_pairs(scene, photo, os.path.join(d, "photo_pairs.json"))
     headless.solve_photo(scene, photo)
@@ -275,9 +269,7 @@ def test_project_photo_material_rebuilds_and_survives_reload(mods, sample_scene,
 
 def test_operators_project_and_bake_from_a_solved_photo(mods, sample_scene, tmp_path):
     d, scene, obj, views, truth = sample_scene
-    import importlib
-
-    headless = importlib.import_module(f"{PKG}.linepose_addon.headless")
+    headless = mods["headless"]
     assert not bpy.ops.linepose.project_photo.poll()  # no photo yet
     photo = headless.add_photo(scene, os.path.join(d, "photo.jpg"))
     headless.import_pairs(scene, photo, os.path.join(d, "photo_pairs.json"))

@@ -44,7 +44,8 @@ def _check_outputs(tmp_path, d, size):
     assert 0.3 < cover < 0.9, cover
 
 
-def test_wheel_mode_bakes_both_photos(linepose, tmp_path):
+@pytest.mark.usefixtures("linepose")
+def test_wheel_mode_bakes_both_photos(tmp_path):
     d = copy_sample(tmp_path)
     proc = subprocess.run([sys.executable, SCRIPT, "--blend", os.path.join(d, "building.blend"),
                            *_args(d, tmp_path)], capture_output=True, text=True, timeout=300, check=False)
@@ -76,7 +77,8 @@ def test_wheel_mode_bad_input_exit_2(tmp_path, change, message):
 
 
 @pytest.mark.skipif(shutil.which("blender") is None, reason="no blender executable on PATH")
-def test_blender_background_mode(linepose, tmp_path):
+@pytest.mark.usefixtures("linepose")
+def test_blender_background_mode(tmp_path):
     d = copy_sample(tmp_path)
     proc = subprocess.run(["blender", "--background", "--factory-startup", os.path.join(d, "building.blend"),
                            "--python", SCRIPT, "--", *_args(d, tmp_path)],

@@ -18,7 +18,7 @@ PKG = "bl_ext.user_default.linepose.linepose_addon"
 
 @pytest.fixture
 def mods(linepose):
-    return {name: importlib.import_module(f"{PKG}.{name}") for name in
+    return {name: importlib.import_module(f"{linepose.__name__}.linepose_addon.{name}") for name in
             ("operators.draw", "operators.ui_ops", "overlay.common", "overlay.image_overlay", "overlay.timing",
              "headless", "panels", "snapping")}
 
@@ -75,7 +75,7 @@ def test_region_image_conversion_convention(mods):
         assert common.region_to_image(r, size, x, y) == pytest.approx((123.25, 45.5))
 
 
-def test_hit_test_endpoint_body_and_miss(linepose, scene, mods):
+def test_hit_test_endpoint_body_and_miss(scene, mods):
     import bpy
 
     draw = mods["operators.draw"]
@@ -93,7 +93,7 @@ def test_hit_test_endpoint_body_and_miss(linepose, scene, mods):
     assert draw.hit_test(photo, reg, size, (x1 + x2) / 2, y1 + 30) == (None, None)
 
 
-def test_delete_line_removes_its_pairs(linepose, scene, mods):
+def test_delete_line_removes_its_pairs(scene, mods):
     import bpy
 
     draw = mods["operators.draw"]
@@ -114,7 +114,7 @@ def test_delete_line_removes_its_pairs(linepose, scene, mods):
     assert len(photo.lines_2d) == 1
 
 
-def test_snap_line_follows_the_toggle(linepose, scene, mods):
+def test_snap_line_follows_the_toggle(scene, mods):
     import bpy
 
     draw = mods["operators.draw"]
@@ -142,7 +142,7 @@ def test_snap_line_follows_the_toggle(linepose, scene, mods):
 
 
 @pytest.fixture
-def sample_photo(linepose, scene, mods):
+def sample_photo(scene, mods):
     headless = mods["headless"]
     photo = headless.add_photo(scene, os.path.join(SAMPLE, "photo.jpg"))
     headless.import_pairs(scene, photo, os.path.join(SAMPLE, "photo_pairs.json"))
@@ -229,7 +229,7 @@ def _select_edges(ob, which):
     bmesh.update_edit_mesh(ob.data)
 
 
-def test_pair_with_selected_edge(linepose, scene, mods):
+def test_pair_with_selected_edge(scene):
     import bpy
 
     new_uid = importlib.import_module(f"{PKG}.properties").new_uid
@@ -263,7 +263,7 @@ def test_pair_with_selected_edge(linepose, scene, mods):
     bpy.ops.object.mode_set(mode='OBJECT')
 
 
-def test_move_pair_up_down(linepose, scene, mods):
+def test_move_pair_up_down(scene, mods):
     import bpy
 
     headless = mods["headless"]
@@ -284,7 +284,7 @@ def test_move_pair_up_down(linepose, scene, mods):
     assert [p.line_3d_uid for p in photo.pairs] == [order[0], order[2], order[1]]
 
 
-def test_panels_in_both_editors(linepose, mods):
+def test_panels_in_both_editors(mods):
     import bpy
 
     for tag in ("image", "view3d"):
@@ -298,7 +298,8 @@ def test_panels_in_both_editors(linepose, mods):
     assert panels._op_registered("linepose.project_photo") and panels._op_registered("linepose.bake_texture")
 
 
-def test_timing_probe_and_load_post_reset(linepose, scene, mods):
+@pytest.mark.usefixtures("scene")
+def test_timing_probe_and_load_post_reset(mods):
     import bpy
 
     timing = mods["overlay.timing"]
@@ -323,7 +324,7 @@ def test_disabled_pair_is_drawn_off_not_as_an_outlier(mods):
     assert common.result_style(48.8, False, True) == (common.OUTLIER, "48.80 px outlier")
 
 
-def test_tool_history_snapshot_restores_lines_pairs_and_points(scene, mods, sample_photo):
+def test_tool_history_snapshot_restores_lines_pairs_and_points(mods, sample_photo):
     """The line tool's own undo history (used in Edit Mode, where Blender's undo restores only the mesh)."""
     draw = mods["operators.draw"]
     headless = mods["headless"]

@@ -10,14 +10,13 @@ import os
 
 import bpy
 import numpy as np
-from lp_helpers import copy_sample, enter_edit_mode, load_json, rna_snapshot, select_edges_on_segments
+from lp_helpers import enter_edit_mode, load_json, rna_snapshot, select_edges_on_segments
 
 
-def _workflow(tmp_path, photo_key="photo"):
-    d = copy_sample(tmp_path)
+def _workflow(d, photo_key="photo"):
+    """On the open sample in folder ``d``: add the photo, pick the 3D lines in Edit Mode, pair, solve."""
     truth = load_json(os.path.join(d, "truth.json"))["cameras"][photo_key]
     pairs = load_json(os.path.join(d, truth["pairs"]))["pairs"]
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(d, "building.blend"))
     scene = bpy.context.scene
     assert scene.camera is None  # the sample does not carry the camera it was rendered with
 
@@ -49,8 +48,8 @@ def _workflow(tmp_path, photo_key="photo"):
     return d, truth, scene, photo
 
 
-def test_sample_workflow_solves_the_true_camera(linepose, tmp_path):
-    d, truth, scene, photo = _workflow(tmp_path)
+def test_sample_workflow_solves_the_true_camera(sample):
+    d, truth, scene, photo = _workflow(sample)
     assert photo.solved and photo.n_inliers == len(photo.pairs)
     assert photo.rms_px < 2.0 * truth["noise_px"] + 0.2
     assert all(p.inlier and p.residual_px > 0 for p in photo.pairs)
@@ -69,8 +68,8 @@ def test_sample_workflow_solves_the_true_camera(linepose, tmp_path):
     assert cam.data.background_images[0].image == photo.image and cam.data.show_background_images
 
 
-def test_save_reload_keeps_everything(linepose, tmp_path):
-    d, truth, scene, photo = _workflow(tmp_path)
+def test_save_reload_keeps_everything(sample, tmp_path):
+    d, truth, scene, photo = _workflow(sample)
     # a second photo with its own camera
     assert bpy.ops.linepose.import_pairs(filepath=os.path.join(d, "photo2_pairs.json"), new_photo=True) == {'FINISHED'}
     photo2 = scene.linepose.photos[1]
@@ -91,8 +90,8 @@ def test_save_reload_keeps_everything(linepose, tmp_path):
     assert all(p.solved for p in photos)
 
 
-def test_export_then_import_round_trip(linepose, tmp_path):
-    d, truth, scene, photo = _workflow(tmp_path)
+def test_export_then_import_round_trip(sample, tmp_path):
+    d, truth, scene, photo = _workflow(sample)
     out = os.path.join(str(tmp_path), "exported.json")
     assert bpy.ops.linepose.export_pairs(filepath=out) == {'FINISHED'}
     data = load_json(out)
