@@ -25,13 +25,14 @@ import json
 import os
 import statistics
 import sys
+import tempfile
 import time
+from typing import NamedTuple
+
+import addon_session  # (run with the wheel: this script's folder is on sys.path)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLE = os.path.join(HERE, "sample")
-sys.path.insert(0, HERE)
-
-import texture_from_photo as tfp  # noqa: E402
 
 
 def _args(argv):
@@ -57,31 +58,77 @@ def main(argv):
     global SAMPLE
     a = _args(argv)
     SAMPLE = os.path.abspath(a.sample)
-    tfp.isolated_user_dirs()
-    import tempfile
+    addon_session.isolated_user_dirs()
+    with addon_session.AddonSession() as session:
+        bench = Bench(a, session.module)
+        r_true, B_true, visible, hidden = bench.accuracy()
+        bench.occlusion(r_true, visible, hidden)
+        bench.two_photos(r_true, B_true)
+        bench.speed()
+        print(f"\noutputs in {bench.out}", flush=True)
+    return 0
 
-    import bpy
-    import make_sample
-    import numpy as np
-    from mathutils import Matrix
 
-    session = tfp.AddonSession()
-    mod = session.module.__name__ + ".linepose_addon."
-    headless = __import__(mod + "headless", fromlist=["x"])
-    projection = __import__(mod + "projection", fromlist=["x"])
-    bake = __import__(mod + "bake", fromlist=["x"])
-    out = a.out or tempfile.mkdtemp(prefix="linepose-bench-")
-    os.makedirs(out, exist_ok=True)
-    truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
-    rng = np.random.default_rng(a.seed)
+class Trial(NamedTuple):
+    """One noise draw of figure 1 (psnr_ml: nan without --ml-reference)."""
 
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
-    scene = bpy.context.scene
-    obj = bpy.data.objects[truth["object"]]
-    occluders = [o for o in scene.objects if o.type == 'MESH']
-    N = a.size
+    trial: int
+    pairs: int
+    rms_px: float
+    centre_err_m: float
+    psnr_true: float
+    psnr_solved: float
+    psnr_ml: float
 
-    def load_rgb(path, size=None):
+
+class Bench:
+    """The open sample with its truth (texture, true cameras, per-texel world positions and visibility) and the
+    add-on's modules; one method per figure."""
+
+    def __init__(self, a, addon):
+        import bpy  # (after isolated_user_dirs)
+        import make_sample
+        import numpy as np
+        from mathutils import Matrix
+
+        self.a, self.bpy, self.np, self.make_sample = a, bpy, np, make_sample
+        mod = addon.__name__ + ".linepose_addon."
+        self.headless = __import__(mod + "headless", fromlist=["x"])
+        self.projection = __import__(mod + "projection", fromlist=["x"])
+        self.bake = __import__(mod + "bake", fromlist=["x"])
+        self.out = a.out or tempfile.mkdtemp(prefix="linepose-bench-")
+        os.makedirs(self.out, exist_ok=True)
+        self.truth = truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
+        self.rng = np.random.default_rng(a.seed)
+
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
+        self.scene = scene = bpy.context.scene
+        self.obj = obj = bpy.data.objects[truth["object"]]
+        occluders = [o for o in scene.objects if o.type == 'MESH']
+        self.N = N = a.size
+        self.T = self.load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
+
+        # --- true cameras and photos
+        self.true_views = {}
+        for name, c in truth["cameras"].items():
+            cd = bpy.data.cameras.new("true " + name)
+            cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
+            cam = bpy.data.objects.new("true " + name, cd)
+            scene.collection.objects.link(cam)
+            cam.matrix_world = Matrix(c["matrix_world"])
+            img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
+            self.true_views[name] = self.projection.PhotoView(name="true " + name, image=img, camera=cam)
+        bpy.context.view_layer.update()
+
+        # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
+        self.bvh = make_sample.scene_bvh(occluders)
+        self.islands = self.bake.uv_island_mask(obj, "UVMap", N)
+        self.Pw = make_sample.texel_positions(scene, obj, N)
+        print(f"sample: {obj.name}, {len(obj.data.polygons)} faces, bake {N}x{N}, "
+              f"{int(self.islands.sum())} texels in UV islands; photos {', '.join(truth['cameras'])}", flush=True)
+
+    def load_rgb(self, path, size=None):
+        bpy, np = self.bpy, self.np
         img = bpy.data.images.load(path)
         if size is not None and tuple(img.size) != (size, size):
             img.scale(size, size)
@@ -91,55 +138,59 @@ def main(argv):
         bpy.data.images.remove(img)
         return px.reshape(h, w, 4)[..., :3].astype(np.float64)
 
-    T = load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
-
-    def psnr(B, mask):
+    def psnr(self, B, mask):
         if not mask.any():
             return float("nan")
-        mse = float(np.mean((B[mask] - T[mask]) ** 2))
-        return 10 * np.log10(1.0 / max(mse, 1e-12))
+        mse = float(self.np.mean((B[mask] - self.T[mask]) ** 2))
+        return 10 * self.np.log10(1.0 / max(mse, 1e-12))
 
-    def srgb(res):
-        return np.round(bake.srgb_encode(res.linear.astype(np.float64)) * 255) / 255
+    def srgb(self, res):
+        return self.np.round(self.bake.srgb_encode(res.linear.astype(self.np.float64)) * 255) / 255
 
-    # --- true cameras and photos
-    true_views = {}
-    for name, c in truth["cameras"].items():
-        cd = bpy.data.cameras.new("true " + name)
-        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
-        cam = bpy.data.objects.new("true " + name, cd)
-        scene.collection.objects.link(cam)
-        cam.matrix_world = Matrix(c["matrix_world"])
-        img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
-        true_views[name] = projection.PhotoView(name="true " + name, image=img, camera=cam)
-    bpy.context.view_layer.update()
-
-    # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
-    bvh = make_sample.scene_bvh(occluders)
-    islands = bake.uv_island_mask(obj, "UVMap", N)
-    Pw = make_sample.texel_positions(scene, obj, N)
-
-    def do_bake(views, size, path, samples=1):
-        opt = bake.BakeOptions(size=size, samples=samples)
-        return bake.bake_photos(scene, obj, views, path, opt)
-
-    print(f"sample: {obj.name}, {len(obj.data.polygons)} faces, bake {N}x{N}, "
-          f"{int(islands.sum())} texels in UV islands; photos {', '.join(truth['cameras'])}", flush=True)
+    def do_bake(self, views, size, path, samples=1):
+        opt = self.bake.BakeOptions(size=size, samples=samples)
+        return self.bake.bake_photos(self.scene, self.obj, views, path, opt)
 
     # === 1. accuracy: solved vs true camera (photo 1) =====================================================
-    name1 = "photo"
-    tv = true_views[name1]
-    r_true = do_bake([tv], N, os.path.join(out, "true_camera.png"))
-    B_true = srgb(r_true)
-    V1, H1 = make_sample.texel_visibility(bvh, truth["cameras"]["photo"], Pw, islands)
-    c1 = truth["cameras"][name1]
-    K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
-    W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
-    diffs, rows, ml_diffs = [], [], []
-    for trial in range(a.trials if "1" in a.sections else 0):
-        pairs = make_sample.make_pairs(obj, [obj, bpy.data.objects["GardenWall"]],
-                                       Matrix(c1["matrix_world"]), K, W, Hh, rng, a.noise,
-                                       world=a.world)
+    def accuracy(self):
+        """Section 1; returns the true camera's bake of photo 1, its sRGB texels and the true visibility
+        (visible, hidden) of photo 1's texels, which the other sections use."""
+        a, out = self.a, self.out
+        tv = self.true_views["photo"]
+        r_true = self.do_bake([tv], self.N, os.path.join(out, "true_camera.png"))
+        B_true = self.srgb(r_true)
+        V1, H1 = self.make_sample.texel_visibility(self.bvh, self.truth["cameras"]["photo"], self.Pw, self.islands)
+        rows = [self.accuracy_trial(trial, r_true, B_true) for trial in range(a.trials if "1" in a.sections else 0)]
+        diffs = [r.psnr_true - r.psnr_solved for r in rows] or [float("nan")]
+        ml_diffs = [r.psnr_true - r.psnr_ml for r in rows] if a.ml_reference else []
+        print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
+              f"(solve from {a.noise:g} px line noise):")
+        print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB"
+              + ("  PSNR_ML_ref  diff_dB" if a.ml_reference else ""))
+        for t, n, rms, pe, pt, ps, pm in rows:
+            extra = f"  {pm:11.2f}  {pt - pm:7.3f}" if a.ml_reference else ""
+            print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}{extra}")
+        print(f"   PSNR on all covered texels: true camera {self.psnr(B_true, r_true.covered):.2f} dB "
+              f"(coverage {100 * r_true.coverage:.1f} %)")
+        mean_d = statistics.mean(diffs)
+        print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
+              f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
+        if ml_diffs:
+            print(f"   reference, same pairs refined on the ML line cost: mean loss {statistics.mean(ml_diffs):.3f} "
+                  f"dB, median {statistics.median(ml_diffs):.3f} dB, max {max(ml_diffs):.3f} dB", flush=True)
+        return r_true, B_true, V1, H1
+
+    def accuracy_trial(self, trial, r_true, B_true):
+        """Pairs drawn from the model's edges with noise, solved, baked; a :class:`Trial`."""
+        from mathutils import Matrix
+
+        a, bpy, np, out, scene, headless = self.a, self.bpy, self.np, self.out, self.scene, self.headless
+        c1 = self.truth["cameras"]["photo"]
+        K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
+        W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
+        pairs = self.make_sample.make_pairs(self.obj, [self.obj, bpy.data.objects["GardenWall"]],
+                                            Matrix(c1["matrix_world"]), K, W, Hh, self.rng, a.noise,
+                                            world=a.world)
         doc = {"format": "linepose-pairs/1", "image": {"width": W, "height": Hh, "path": c1["photo"]},
                "intrinsics": K, "pairs": pairs}
         pj = os.path.join(out, f"pairs_noise_{trial}.json")
@@ -152,11 +203,10 @@ def main(argv):
         headless.create_or_update_camera(scene, photo)
         bpy.context.view_layer.update()
         pos_err = float(np.linalg.norm(np.array(res.camera_center) - np.array(c1["camera_center"])))
-        r_s = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"solved_{trial}.png"))
-        B_s = srgb(r_s)
+        r_s = self.do_bake([self.projection.view_from_photo(photo)], self.N, os.path.join(out, f"solved_{trial}.png"))
+        B_s = self.srgb(r_s)
         both = r_s.covered & r_true.covered
-        p_true, p_s = psnr(B_true, both), psnr(B_s, both)
-        diffs.append(p_true - p_s)
+        p_true, p_s = self.psnr(B_true, both), self.psnr(B_s, both)
         p_ml = float("nan")
         if a.ml_reference:
             # reference only: the same pairs refined on the ML cost of line pairs (distance of the drawn 2D
@@ -166,85 +216,74 @@ def main(argv):
             photo.translation = [float(v) for v in tm]
             headless.create_or_update_camera(scene, photo)
             bpy.context.view_layer.update()
-            r_m = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"ml_{trial}.png"))
-            p_ml = psnr(srgb(r_m), both)
-            ml_diffs.append(p_true - p_ml)
-        rows.append((trial, len(pairs), res.rms_px, pos_err, p_true, p_s, p_ml))
+            r_m = self.do_bake([self.projection.view_from_photo(photo)], self.N, os.path.join(out, f"ml_{trial}.png"))
+            p_ml = self.psnr(self.srgb(r_m), both)
         bpy.data.objects.remove(photo.camera)
-    if "1" not in a.sections:
-        diffs = [float("nan")]
-    print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
-          f"(solve from {a.noise:g} px line noise):")
-    print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB"
-          + ("  PSNR_ML_ref  diff_dB" if a.ml_reference else ""))
-    for t, n, rms, pe, pt, ps, pm in rows:
-        extra = f"  {pm:11.2f}  {pt - pm:7.3f}" if a.ml_reference else ""
-        print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}{extra}")
-    print(f"   PSNR on all covered texels: true camera {psnr(B_true, r_true.covered):.2f} dB "
-          f"(coverage {100 * r_true.coverage:.1f} %)")
-    mean_d = statistics.mean(diffs)
-    print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
-          f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
-    if ml_diffs:
-        print(f"   reference, same pairs refined on the ML line cost: mean loss {statistics.mean(ml_diffs):.3f} dB, "
-              f"median {statistics.median(ml_diffs):.3f} dB, max {max(ml_diffs):.3f} dB", flush=True)
+        return Trial(trial, len(pairs), res.rms_px, pos_err, p_true, p_s, p_ml)
 
     # === 2. occlusion ===================================================================================
-    facing_hidden = H1            # in frame but hidden by geometry or facing away
-    painted = r_true.covered
-    occl_share = float((painted & facing_hidden).sum()) / max(int(facing_hidden.sum()), 1)
-    vis_share = float((painted & V1).sum()) / max(int(V1.sum()), 1)
-    # baseline: UV Project modifier through the true camera, baked the same way
-    base_share, base_cov = float("nan"), float("nan")
-    if "2" in a.sections:
-        base_share, base_cov = uv_project_baseline(bpy, np, bake, scene, obj, tv, N, facing_hidden, islands, out)
-    print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
-    print(f"   hidden texels: {int(facing_hidden.sum())} of {int(islands.sum())} in islands, visible {int(V1.sum())}")
-    print(f"   LinePose: {100 * occl_share:.3f} % of hidden texels painted (target <= 0.5 %) -> "
-          f"{'PASS' if occl_share <= 0.005 else 'FAIL'}; {100 * vis_share:.2f} % of visible texels painted")
-    print(f"   UV Project modifier (baseline): {100 * base_share:.2f} % of hidden texels painted, "
-          f"coverage {100 * base_cov:.1f} %", flush=True)
+    def occlusion(self, r_true, V1, H1):
+        facing_hidden = H1            # in frame but hidden by geometry or facing away
+        painted = r_true.covered
+        occl_share = float((painted & facing_hidden).sum()) / max(int(facing_hidden.sum()), 1)
+        vis_share = float((painted & V1).sum()) / max(int(V1.sum()), 1)
+        # baseline: UV Project modifier through the true camera, baked the same way
+        base_share, base_cov = float("nan"), float("nan")
+        if "2" in self.a.sections:
+            base_share, base_cov = uv_project_baseline(self.bpy, self.np, self.bake, self.scene, self.obj,
+                                                       self.true_views["photo"], self.N, facing_hidden,
+                                                       self.islands)
+        print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
+        print(f"   hidden texels: {int(facing_hidden.sum())} of {int(self.islands.sum())} in islands, "
+              f"visible {int(V1.sum())}")
+        print(f"   LinePose: {100 * occl_share:.3f} % of hidden texels painted (target <= 0.5 %) -> "
+              f"{'PASS' if occl_share <= 0.005 else 'FAIL'}; {100 * vis_share:.2f} % of visible texels painted")
+        print(f"   UV Project modifier (baseline): {100 * base_share:.2f} % of hidden texels painted, "
+              f"coverage {100 * base_cov:.1f} %", flush=True)
 
     # === 3. two photos ==================================================================================
-    tv2 = true_views["photo2"]
-    r2 = do_bake([tv2], N, os.path.join(out, "photo2_true.png"))
-    r12 = do_bake([tv, tv2], N, os.path.join(out, "both_true.png"))
-    union = r_true.covered | r2.covered
-    cov_equal = int((r12.covered ^ union).sum())
-    seam = seam_band(np, r_true.covered, r2.covered, a.seam_px) & r12.covered
-    B12 = srgb(r12)
-    B2 = srgb(r2)
-    print("\n3. two photos (true cameras):")
-    print(f"   coverage: photo1 {100 * r_true.coverage:.2f} %, photo2 {100 * r2.coverage:.2f} %, union "
-          f"{100 * union.sum() / islands.sum():.2f} %, blended {100 * r12.coverage:.2f} %; texels differing from "
-          f"the union: {cov_equal} -> {'PASS' if cov_equal == 0 else 'FAIL'}")
-    print(f"   PSNR: blended bake on all covered {psnr(B12, r12.covered):.2f} dB, on the seam band "
-          f"({int(seam.sum())} texels, {a.seam_px} px) {psnr(B12, seam):.2f} dB; single photos on the same band: "
-          f"photo1 {psnr(B_true, seam & r_true.covered):.2f} dB, photo2 {psnr(B2, seam & r2.covered):.2f} dB",
-          flush=True)
+    def two_photos(self, r_true, B_true):
+        a, out, psnr = self.a, self.out, self.psnr
+        tv, tv2 = self.true_views["photo"], self.true_views["photo2"]
+        r2 = self.do_bake([tv2], self.N, os.path.join(out, "photo2_true.png"))
+        r12 = self.do_bake([tv, tv2], self.N, os.path.join(out, "both_true.png"))
+        union = r_true.covered | r2.covered
+        cov_equal = int((r12.covered ^ union).sum())
+        seam = seam_band(self.np, r_true.covered, r2.covered, a.seam_px) & r12.covered
+        B12 = self.srgb(r12)
+        B2 = self.srgb(r2)
+        print("\n3. two photos (true cameras):")
+        print(f"   coverage: photo1 {100 * r_true.coverage:.2f} %, photo2 {100 * r2.coverage:.2f} %, union "
+              f"{100 * union.sum() / self.islands.sum():.2f} %, blended {100 * r12.coverage:.2f} %; texels differing "
+              f"from the union: {cov_equal} -> {'PASS' if cov_equal == 0 else 'FAIL'}")
+        print(f"   PSNR: blended bake on all covered {psnr(B12, r12.covered):.2f} dB, on the seam band "
+              f"({int(seam.sum())} texels, {a.seam_px} px) {psnr(B12, seam):.2f} dB; single photos on the same "
+              f"band: photo1 {psnr(B_true, seam & r_true.covered):.2f} dB, photo2 {psnr(B2, seam & r2.covered):.2f} "
+              "dB", flush=True)
 
     # === 4. speed =======================================================================================
-    S = a.speed_size
-    t_lp, t_base, t_bake = [], [], []
-    for k in range(a.repeat if "4" in a.sections else 0):
-        t = time.perf_counter()
-        do_bake([tv], S, os.path.join(out, "speed.png"))
-        t_lp.append(time.perf_counter() - t)
-        total, bake_only = plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain.png"))
-        t_base.append(total)
-        t_bake.append(bake_only)
-    m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
-    print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
-    print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
-    print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
-          f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
-    best = min(t_lp) / min(t_base) if t_lp else float("nan")
-    print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: the "
-          f"fastest run is the least disturbed) (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
-    print(f"\noutputs in {out}", flush=True)
-    return 0
+    def speed(self):
+        a, out = self.a, self.out
+        S = a.speed_size
+        t_lp, t_base, t_bake = [], [], []
+        for _k in range(a.repeat if "4" in a.sections else 0):
+            t = time.perf_counter()
+            self.do_bake([self.true_views["photo"]], S, os.path.join(out, "speed.png"))
+            t_lp.append(time.perf_counter() - t)
+            total, bake_only = plain_emit_bake(self.bpy, self.scene, self.obj, S, os.path.join(out, "plain.png"))
+            t_base.append(total)
+            t_bake.append(bake_only)
+        m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
+        print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
+        print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
+        print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
+              f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
+        best = min(t_lp) / min(t_base) if t_lp else float("nan")
+        print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: "
+              f"the fastest run is the least disturbed) (target <= 1.5x) -> "
+              f"{'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
 
 
 def ml_refine(np, R, t, K, pairs):
@@ -285,13 +324,13 @@ def seam_band(np, a, b, px):
     return (dilate(boundary(a) & b, px) | dilate(boundary(b) & a, px)) & a & b
 
 
-def _emit_material(bpy, name, color_from):
+def _emit_material(name, color_from):
     import make_sample
 
     return make_sample.emission_material(name, color_from)
 
 
-def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):
+def _run_emit_bake(scene, obj, mat, img, uv="UVMap", margin=16):
     import make_sample
 
     make_sample.bake_into(scene, obj, mat, img, "EMIT", margin, uv)
@@ -307,14 +346,14 @@ def plain_emit_bake(bpy, scene, obj, size, path):
         t.image = img_photo
         nt.links.new(t.outputs["Color"], sock)
 
-    mat = _emit_material(bpy, "bench plain", build)
+    mat = _emit_material("bench plain", build)
     vs, r = scene.view_settings, scene.render
     vs.view_transform, vs.look, vs.exposure, vs.gamma = 'Standard', 'None', 0.0, 1.0
     r.dither_intensity = 0.0
     r.image_settings.file_format, r.image_settings.color_mode, r.image_settings.color_depth = 'PNG', 'RGB', '8'
     t0 = time.perf_counter()
     img = bpy.data.images.new("bench plain", size, size, alpha=True, float_buffer=True)
-    _run_emit_bake(bpy, scene, obj, mat, img)
+    _run_emit_bake(scene, obj, mat, img)
     t1 = time.perf_counter()
     img.save_render(path, scene=scene)
     dt = time.perf_counter() - t0
@@ -323,7 +362,7 @@ def plain_emit_bake(bpy, scene, obj, size, path):
     return dt, t1 - t0
 
 
-def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, out):
+def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands):
     """Bake the photo through a UV Project modifier (true camera); returns (share of hidden texels painted,
     coverage of island texels)."""
     me = obj.data
@@ -375,9 +414,9 @@ def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, 
         add.inputs[1].default_value = (S, S, S)
         nt.links.new(add.outputs[0], sock)
 
-    mat = _emit_material(bpy, "bench uvproject", build)
+    mat = _emit_material("bench uvproject", build)
     img = bpy.data.images.new("bench uvproject", size, size, alpha=True, float_buffer=True)
-    _run_emit_bake(bpy, scene, obj, mat, img, margin=0)
+    _run_emit_bake(scene, obj, mat, img, margin=0)
     px = np.empty(size * size * 4, np.float32)
     img.pixels.foreach_get(px)
     px = px.reshape(size, size, 4)

@@ -100,6 +100,35 @@ WALLS = (
 WALL_HEIGHT, RIDGE_HEIGHT, RECESS = 5.0, 7.5, 0.2
 
 
+def _wall(face, origin, right, width, windows, gable):
+    """The faces of one wall of WALLS (through ``face(points, want_normal)``): the wall split around its windows,
+    each window recessed by RECESS with its sill, lintel and reveals, the gable up to the ridge; returns the
+    wall's eave points."""
+    up = Vector((0, 0, 1))
+    O, e = Vector(origin), Vector(right)
+    n = e.cross(up)
+
+    def at(s, z, depth=0.0):
+        return O + e * s + up * z - n * depth
+
+    s_breaks = sorted({0.0, width, *[w[0] for w in windows], *[w[1] for w in windows]})
+    eave = [at(s, WALL_HEIGHT) for s in s_breaks]
+    for s0, s1 in zip(s_breaks, s_breaks[1:]):
+        for z0, z1 in zip(Z_BREAKS, Z_BREAKS[1:]):
+            inside = any(w[0] <= s0 and s1 <= w[1] and w[2] <= z0 and z1 <= w[3] for w in windows)
+            if not inside:
+                face([at(s0, z0), at(s1, z0), at(s1, z1), at(s0, z1)], n)
+    for s0, s1, z0, z1 in windows:
+        face([at(s0, z0, RECESS), at(s1, z0, RECESS), at(s1, z1, RECESS), at(s0, z1, RECESS)], n)
+        face([at(s0, z0), at(s1, z0), at(s1, z0, RECESS), at(s0, z0, RECESS)], up)        # sill
+        face([at(s0, z1), at(s1, z1), at(s1, z1, RECESS), at(s0, z1, RECESS)], -up)       # lintel
+        face([at(s0, z0), at(s0, z1), at(s0, z1, RECESS), at(s0, z0, RECESS)], e)         # left reveal
+        face([at(s1, z0), at(s1, z1), at(s1, z1, RECESS), at(s1, z0, RECESS)], -e)        # right reveal
+    if gable:
+        face([at(s, WALL_HEIGHT) for s in s_breaks] + [at(width / 2, RIDGE_HEIGHT)], n)
+    return eave
+
+
 def _building_mesh():
     """House body with recessed windows, gable roof, a porch (hides part of the facade) and a chimney."""
     import bmesh
@@ -115,30 +144,9 @@ def _building_mesh():
             pts.reverse()
         bm.faces.new([bm.verts.new(p) for p in pts])
 
-    up = Vector((0, 0, 1))
     eaves = {}
     for origin, right, width, windows, gable in WALLS:
-        O, e = Vector(origin), Vector(right)
-        n = e.cross(up)
-
-        def at(s, z, depth=0.0, O=O, e=e, n=n):
-            return O + e * s + up * z - n * depth
-
-        s_breaks = sorted({0.0, width, *[w[0] for w in windows], *[w[1] for w in windows]})
-        eaves[tuple(origin)] = [at(s, WALL_HEIGHT) for s in s_breaks]
-        for s0, s1 in zip(s_breaks, s_breaks[1:]):
-            for z0, z1 in zip(Z_BREAKS, Z_BREAKS[1:]):
-                inside = any(w[0] <= s0 and s1 <= w[1] and w[2] <= z0 and z1 <= w[3] for w in windows)
-                if not inside:
-                    face([at(s0, z0), at(s1, z0), at(s1, z1), at(s0, z1)], n)
-        for s0, s1, z0, z1 in windows:
-            face([at(s0, z0, RECESS), at(s1, z0, RECESS), at(s1, z1, RECESS), at(s0, z1, RECESS)], n)
-            face([at(s0, z0), at(s1, z0), at(s1, z0, RECESS), at(s0, z0, RECESS)], up)        # sill
-            face([at(s0, z1), at(s1, z1), at(s1, z1, RECESS), at(s0, z1, RECESS)], -up)       # lintel
-            face([at(s0, z0), at(s0, z1), at(s0, z1, RECESS), at(s0, z0, RECESS)], e)         # left reveal
-            face([at(s1, z0), at(s1, z1), at(s1, z1, RECESS), at(s1, z0, RECESS)], -e)        # right reveal
-        if gable:
-            face([at(s, WALL_HEIGHT) for s in s_breaks] + [at(width / 2, RIDGE_HEIGHT)], n)
+        eaves[tuple(origin)] = _wall(face, origin, right, width, windows, gable)
     front_eave = eaves[(-4, -3, 0)]
     face(front_eave + [Vector((4, 0, RIDGE_HEIGHT)), Vector((-4, 0, RIDGE_HEIGHT))], (0, -2.5, 3))
     face(eaves[(4, 3, 0)] + [Vector((-4, 0, RIDGE_HEIGHT)), Vector((4, 0, RIDGE_HEIGHT))], (0, 2.5, 3))

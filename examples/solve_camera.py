@@ -21,28 +21,26 @@ zip (``--addon-zip``, or built from this repository with tools/build_extension.p
 Blender's real path, ``bpy.ops.extensions.package_install_files``: with the wheel into ``user_default`` of a
 temporary user folder (set before ``bpy`` is imported), under Blender into a temporary local repository
 that is removed again at the end, so your Blender set-up is not changed. ``--from-repo`` (or a failed
-install) registers the add-on straight from this source tree instead.
+install) registers the add-on straight from this source tree instead. (examples/addon_session.py does this.)
 
 Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
-import atexit
 import importlib
 import importlib.util
 import os
-import shutil
 import sys
-import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
 PROG = "solve_camera.py"
 
-
-def in_blender() -> bool:
-    """True when run by a Blender executable (``blender --python``), False with the ``bpy`` wheel."""
-    return "bpy" in sys.modules and bool(getattr(sys.modules["bpy"].app, "binary_path", ""))
+# the add-on session (examples/addon_session.py), loaded by its path: ``blender --python`` does not put this
+# script's folder on sys.path
+_spec = importlib.util.spec_from_file_location("addon_session", os.path.join(HERE, "addon_session.py"))
+addon_session = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(addon_session)
+in_blender = addon_session.in_blender
 
 
 def fail(msg: str) -> None:
@@ -83,114 +81,6 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         if v is not None and not v > 0:
             fail(f"--{name.replace('_', '-')} must be positive, got {v}")
     return a
-
-
-def isolated_user_dirs() -> str:
-    """Point the wheel's Blender user folders at a temporary directory (removed at exit); must run before
-    ``import bpy``."""
-    user = tempfile.mkdtemp(prefix="linepose-user-")
-    atexit.register(shutil.rmtree, user, True)
-    os.environ["BLENDER_USER_RESOURCES"] = user
-    for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
-                     ("BLENDER_USER_EXTENSIONS", "extensions"), ("BLENDER_USER_DATAFILES", "datafiles")):
-        os.environ[var] = os.path.join(user, sub)
-    return user
-
-
-def _enabled_extension():
-    import bpy
-
-    for name in bpy.context.preferences.addons.keys():
-        if name.startswith("bl_ext.") and name.endswith(".linepose"):
-            return name
-    return None
-
-
-def _zip(zip_path):
-    if zip_path:
-        if not os.path.isfile(zip_path):
-            fail(f"extension zip not found: {zip_path}")
-        return zip_path
-    sys.path.insert(0, os.path.join(ROOT, "tools"))
-    try:
-        import build_extension
-    finally:
-        sys.path.pop(0)
-    out = tempfile.mkdtemp(prefix="linepose-dist-")
-    try:
-        return build_extension.build(ROOT, out)
-    except build_extension.BuildError as exc:
-        shutil.rmtree(out, ignore_errors=True)
-        raise RuntimeError(str(exc)) from None
-
-
-class AddonSession:
-    """Makes the LinePose add-on available; ``close()`` undoes a temporary repository."""
-
-    def __init__(self, zip_path=None, from_repo=False):
-        self.module = None
-        self.repo_dir = None
-        self.how = ""
-        if not from_repo:
-            try:
-                self._install(zip_path)
-            except RuntimeError as exc:
-                print(f"{PROG}: could not install the extension zip ({exc}); using the source tree", flush=True)
-        if self.module is None:
-            self._from_repo()
-
-    def _install(self, zip_path):
-        import bpy
-
-        name = _enabled_extension()
-        if name:
-            self.module, self.how = importlib.import_module(name), f"enabled extension {name}"
-            return
-        built = zip_path is None
-        zip_path = _zip(zip_path)
-        try:
-            self._install_zip(bpy, zip_path)
-        finally:
-            if built:
-                shutil.rmtree(os.path.dirname(zip_path), ignore_errors=True)
-
-    def _install_zip(self, bpy, zip_path):
-        if in_blender():
-            self.repo_dir = tempfile.mkdtemp(prefix="linepose_tmp_")
-            if bpy.ops.preferences.extension_repo_add(name="LinePose (temporary)", type='LOCAL',
-                                                      use_custom_directory=True,
-                                                      custom_directory=self.repo_dir) != {'FINISHED'}:
-                raise RuntimeError("cannot add a temporary extension repository")
-            repo = next(r.module for r in bpy.context.preferences.extensions.repos
-                        if os.path.realpath(r.directory) == os.path.realpath(self.repo_dir))
-        else:
-            repo = "user_default"
-        res = bpy.ops.extensions.package_install_files(filepath=zip_path, repo=repo, enable_on_install=True)
-        name = f"bl_ext.{repo}.linepose"
-        if res != {'FINISHED'} or name not in bpy.context.preferences.addons:
-            raise RuntimeError(f"package_install_files({zip_path}) did not enable {name}")
-        self.module, self.how = importlib.import_module(name), f"installed {os.path.basename(zip_path)} as {name}"
-
-    def _from_repo(self):
-        name = "linepose_source_tree"
-        spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "__init__.py"),
-                                                      submodule_search_locations=[ROOT])
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-        mod.register()
-        self.module, self.how = mod, f"registered from the source tree {ROOT}"
-
-    def close(self):
-        if self.repo_dir is None:
-            return
-        import bpy
-
-        for i, r in enumerate(bpy.context.preferences.extensions.repos):
-            if os.path.realpath(r.directory) == os.path.realpath(self.repo_dir):
-                bpy.ops.preferences.extension_repo_remove(index=i, remove_files=True)
-                break
-        shutil.rmtree(self.repo_dir, ignore_errors=True)
 
 
 def solve(a, addon, log=print):
@@ -234,7 +124,7 @@ def solve(a, addon, log=print):
 
 def main(argv: list[str]) -> int:
     if not in_blender():
-        isolated_user_dirs()
+        addon_session.isolated_user_dirs()
     a = parse_args(argv)
     for label, f in (("photo", a.photo), ("pairs file", a.pairs)) + ((("scene", a.blend),) if a.blend else ()):
         if not os.path.isfile(f):
@@ -248,7 +138,10 @@ def main(argv: list[str]) -> int:
     import bpy
 
     log = (lambda *_: None) if a.quiet else (lambda msg: print(msg, flush=True))
-    session = AddonSession(a.addon_zip, a.from_repo)
+    try:
+        session = addon_session.AddonSession(a.addon_zip, a.from_repo, prog=PROG)
+    except FileNotFoundError as exc:  # --addon-zip
+        fail(str(exc))
     try:
         log(f"LinePose: {session.how}")
         solve(a, session.module, log)

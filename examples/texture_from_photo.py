@@ -18,25 +18,31 @@ baked together into the object's existing UV map (``--uv-map``, or Smart UV Proj
 it has none); the object's world transform is honoured. The saved .blend holds the photos, their cameras and
 the object showing the baked texture (``--keep-projection``: the live projection material instead).
 
-The add-on is installed exactly as examples/solve_camera.py does it (its ``AddonSession``): if it is not enabled,
-the zip is built from this repository with tools/build_extension.py (or ``--addon-zip`` is used) and
-installed with ``bpy.ops.extensions.package_install_files`` (with the wheel into a temporary user folder,
-under Blender into a temporary repository removed at the end), so your Blender set-up is not changed.
+The add-on is installed exactly as examples/solve_camera.py does it (examples/addon_session.py's
+``AddonSession``): if it is not enabled, the zip is built from this repository with tools/build_extension.py
+(or ``--addon-zip`` is used) and installed with ``bpy.ops.extensions.package_install_files`` (with the wheel
+into a temporary user folder, under Blender into a temporary repository removed at the end), so your Blender
+set-up is not changed.
 Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
 import importlib
+import importlib.util
 import os
 import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLE = os.path.join(HERE, "sample")
-sys.path.insert(0, HERE)
-from solve_camera import AddonSession, in_blender, isolated_user_dirs  # noqa: E402  (same install path)
-
 PROG = "texture_from_photo"
+
+# the add-on session (examples/addon_session.py), loaded by its path: ``blender --python`` does not put this
+# script's folder on sys.path
+_spec = importlib.util.spec_from_file_location("addon_session", os.path.join(HERE, "addon_session.py"))
+addon_session = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(addon_session)
+in_blender = addon_session.in_blender
 
 
 def _args(argv):
@@ -93,7 +99,7 @@ def fail(msg):
 
 def main(argv):
     if not in_blender():
-        isolated_user_dirs()
+        addon_session.isolated_user_dirs()
     a = _args(argv)
     for f in a.photo + a.pairs + ([a.blend] if a.blend else []):
         if not os.path.isfile(f):
@@ -103,7 +109,10 @@ def main(argv):
         if not os.path.isdir(d):
             fail(f"output folder does not exist: {d}")
 
-    session = AddonSession(a.addon_zip, a.from_repo)
+    try:
+        session = addon_session.AddonSession(a.addon_zip, a.from_repo, prog=PROG)
+    except FileNotFoundError as exc:  # --addon-zip
+        fail(str(exc))
     try:
         print(f"LinePose: {session.how}", flush=True)
         return run(a, session.module)

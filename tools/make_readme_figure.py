@@ -8,22 +8,20 @@ The 3D lines are projected with ``bpy_extras.object_utils.world_to_camera_view``
 with the solver, so the picture shows what Blender sees.
 """
 
+import importlib.util
 import os
 import sys
 import tempfile
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-sys.path.insert(0, os.path.join(ROOT, "examples"))
-import solve_camera  # noqa: E402
-
-solve_camera.isolated_user_dirs()
-
-import bpy  # noqa: E402
-import numpy as np  # noqa: E402
-from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
-from mathutils import Vector  # noqa: E402
-
+# examples/solve_camera.py (its solve() and the add-on session it loads), loaded by its path: examples/ is a
+# folder of scripts, not a package on sys.path
+_spec = importlib.util.spec_from_file_location("solve_camera", os.path.join(ROOT, "examples", "solve_camera.py"))
+solve_camera = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(solve_camera)
 SAMPLE = os.path.join(ROOT, "examples", "sample")
 
 
@@ -45,12 +43,24 @@ def _line(img, p, q, color, width=2.0):
 
 
 def main():
+    solve_camera.addon_session.isolated_user_dirs()
+    import bpy  # (after the user folders are set)
+
     out_png = os.path.join(ROOT, "docs", "solve_sample.png")
     args = solve_camera.parse_args(["x", "--blend", os.path.join(SAMPLE, "building.blend"),
                                     "--photo", os.path.join(SAMPLE, "photo.jpg"),
                                     "--pairs", os.path.join(SAMPLE, "photo_pairs.json"), "--save", "unused"])
-    session = solve_camera.AddonSession()
-    photo = solve_camera.solve(args, session.module)
+    with solve_camera.addon_session.AddonSession() as session:
+        photo = solve_camera.solve(args, session.module)
+        _figure(bpy, photo, out_png)
+    print(out_png)
+
+
+def _figure(bpy, photo, out_png):
+    """The photo with its 2D lines and the projected 3D lines, next to a Cycles render blended with the photo."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
     scene = bpy.context.scene
     cam = photo.camera
     W, H = photo.image.size
@@ -94,8 +104,6 @@ def main():
     img.filepath_raw = out_png
     img.file_format = 'PNG'
     img.save()
-    session.close()
-    print(out_png)
 
 
 if __name__ == "__main__":
