@@ -16,6 +16,7 @@ Installs the extension zip, appends the sample model, adds the sample photo with
 Writes OUTDIR/result.json and screenshots; prints "GUI-POINTS-DONE" at the end.
 """
 
+import importlib.util
 import json
 import os
 import sys
@@ -24,8 +25,10 @@ import bpy
 import gui
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+# guilib.py sits next to this script; blender --python does not put this folder on sys.path: load it by its path
+_spec = importlib.util.spec_from_file_location("guilib", os.path.join(os.path.dirname(__file__), "guilib.py"))
+guilib = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(guilib)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]

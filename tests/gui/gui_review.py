@@ -18,17 +18,21 @@ its confirm button is clicked. Screenshots go to OUTDIR; OUTDIR/review.json hold
 after each step; "GUI-REVIEW-DONE" is printed at the end.
 """
 
+import importlib.util
 import json
 import os
 import re
 import sys
 import traceback
+from types import SimpleNamespace
 
 import bpy
 import gui
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+# guilib.py sits next to this script; blender --python does not put this folder on sys.path: load it by its path
+_spec = importlib.util.spec_from_file_location("guilib", os.path.join(os.path.dirname(__file__), "guilib.py"))
+guilib = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(guilib)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]
@@ -284,24 +288,32 @@ def setup():
 
 def scenario():
     yield from setup()
-    img, v3d = area('IMAGE_EDITOR'), area('VIEW_3D')
-    st = R.setdefault("state", {})
+    c = SimpleNamespace(img=area('IMAGE_EDITOR'), v3d=area('VIEW_3D'), st=R.setdefault("state", {}))
+    for step in (solve_step, camera_step, project_step, bake_step, export_step, import_malformed_step,
+                 checkbox_step, solve_3_pairs_step, draw_tool_step, project_unsolved_step):
+        yield from step(c)
+    R["all_reports"] = reports()
 
-    # Solve (the 3D Viewport's sidebar, scrolled to its end; the Image Editor's keeps its top part)
-    top = yield from scan(img)
-    R["buttons_image_top"] = top
-    low = yield from scan_bottom(v3d)
+
+def solve_step(c):
+    """Solve (the 3D Viewport's sidebar, scrolled to its end; the Image Editor's keeps its top part)."""
+    c.top = yield from scan(c.img)
+    R["buttons_image_top"] = c.top
+    low = yield from scan_bottom(c.v3d)
     before = reports()
     yield from press_op(need(low, "solve"), "solve", before)
     yield 1.0
-    st["after_solve"] = fingerprint()
+    c.st["after_solve"] = fingerprint()
     R["reports"]["solve"] = new_reports(before)
-    log(f"Solve clicked: {st['after_solve']['solved']} RMS {photo().rms_px:.3f} px {photo().n_inliers} inliers, "
+    log(f"Solve clicked: {c.st['after_solve']['solved']} RMS {photo().rms_px:.3f} px {photo().n_inliers} inliers, "
         f"reports {R['reports']['solve']}")
     shot("solved")
 
-    # Camera & Texture (3D Viewport sidebar, scrolled down)
-    low = yield from scan_bottom(v3d)             # the solve added its result box: scan again
+
+def camera_step(c):
+    """Camera & Texture (3D Viewport sidebar, scrolled down): Create / Update Camera, Look Through."""
+    st, v3d = c.st, c.v3d
+    c.low = low = yield from scan_bottom(v3d)             # the solve added its result box: scan again
     R["buttons_view3d_low"] = low
     before = reports()
     cam = photo().camera
@@ -323,9 +335,13 @@ def scenario():
     log(f"look through: {st['look_through']}")
     shot("look_through")
 
-    # Project Photo, seen in Material Preview through the camera and from the other side
+
+def project_step(c):
+    """Project Photo, seen in Material Preview through the camera and from the other side."""
+    st, v3d = c.st, c.v3d
+    r3d = v3d.spaces.active.region_3d
     before = reports()
-    yield from press_op(need(low, "project_photo"), "project_photo", before)
+    yield from press_op(need(c.low, "project_photo"), "project_photo", before)
     yield 1.0
     b = bpy.data.objects["Building"]
     st["materials_projected"] = materials(b)
@@ -351,13 +367,16 @@ def scenario():
         bpy.ops.view3d.view_camera()
     yield 1.0
 
-    # Bake Texture, 512 px, through the file browser
+
+def bake_step(c):
+    """Bake Texture, 512 px, through the file browser."""
+    st, img = c.st, c.img
     bake_path = os.path.join(OUT, "baked_512.png")
     if os.path.exists(bake_path):
         os.remove(bake_path)
     before = reports()
     st["image_editor_before_bake"] = img.spaces.active.image.name if img.spaces.active.image else None
-    yield from press(need(low, "bake_texture"), "bake_texture", lambda: file_browser() is not None)
+    yield from press(need(c.low, "bake_texture"), "bake_texture", lambda: file_browser() is not None)
     yield 1.0
     shot("bake_file_browser")
     yield from choose_file(bake_path, size=512, margin=8)
@@ -369,25 +388,36 @@ def scenario():
     R["reports"]["bake_texture"] = new_reports(before)
     st["bake"] = {"path": bake_path, "exists": os.path.isfile(bake_path)}
     if os.path.isfile(bake_path):
-        im = bpy.data.images.load(bake_path)
-        import numpy as np
-        px = np.empty(im.size[0] * im.size[1] * 4, dtype=np.float32)
-        im.pixels.foreach_get(px)
-        px = px.reshape(-1, 4)[:, :3]
-        fill = np.all(np.abs(px - 0.5) < 0.01, axis=1)      # the default fill colour (0.5, 0.5, 0.5)
-        black = np.all(px < 0.004, axis=1)                   # outside the UV islands
-        st["bake"].update({"size": list(im.size), "textured_fraction": float(np.mean(~fill & ~black)),
-                           "fill_fraction": float(fill.mean()), "std": float(px[~fill & ~black].std())})
-        bpy.data.images.remove(im)
+        st["bake"].update(bake_figures(bake_path))
     st["image_editor_after_bake"] = img.spaces.active.image.name if img.spaces.active.image else None
     log(f"bake: {st['bake']}, reports {R['reports']['bake_texture']}; Image Editor shows "
         f"{st['image_editor_before_bake']} -> {st['image_editor_after_bake']}")
     shot("baked")
     img.spaces.active.image = photo().image
 
-    # Import / Export panel: open it (click its header, just below the Camera & Texture panel), Export Pairs
-    # the Import / Export panel is closed: scroll the 3D Viewport's sidebar to its end and click the panel's
-    # header, which is the last thing in it, just below the Texture box (Remove Projection)
+
+def bake_figures(path):
+    """Size, textured / fill fractions and the spread of the textured texels of a baked PNG."""
+    import numpy as np
+
+    im = bpy.data.images.load(path)
+    px = np.empty(im.size[0] * im.size[1] * 4, dtype=np.float32)
+    im.pixels.foreach_get(px)
+    px = px.reshape(-1, 4)[:, :3]
+    fill = np.all(np.abs(px - 0.5) < 0.01, axis=1)      # the default fill colour (0.5, 0.5, 0.5)
+    black = np.all(px < 0.004, axis=1)                   # outside the UV islands
+    out = {"size": list(im.size), "textured_fraction": float(np.mean(~fill & ~black)),
+           "fill_fraction": float(fill.mean()), "std": float(px[~fill & ~black].std())}
+    bpy.data.images.remove(im)
+    return out
+
+
+def export_step(c):
+    """Import / Export panel: open it, Export Pairs.
+
+    The panel is closed: scroll the 3D Viewport's sidebar to its end and click the panel's header, which is the
+    last thing in it, just below the Texture box (Remove Projection)."""
+    st, v3d = c.st, c.v3d
     low2 = {}
     for attempt, dy in enumerate((44, 52, 36, 60, 68)):
         low2 = yield from scan_bottom(v3d)
@@ -399,14 +429,14 @@ def scenario():
             shot("before_open_io")
         yield from click((sidebar_x(v3d, 0.35), low2["remove_projection"][1] + dy))
         yield 0.5
-    R["buttons_view3d_io"] = low2
-    io_row = need(low2, "import_pairs")
+    R["buttons_view3d_io"] = c.low2 = low2
+    c.io_row = io_row = need(low2, "import_pairs")
     export_pos = (sidebar_x(v3d, 0.75), io_row[1])
     exp_path = os.path.join(OUT, "exported_pairs.json")
     if os.path.exists(exp_path):
         os.remove(exp_path)
     R["reports"]["export_pairs"] = yield from file_op(export_pos, "export_pairs", exp_path)
-    st["image_editor_after_export"] = img.spaces.active.image.name if img.spaces.active.image else None
+    st["image_editor_after_export"] = c.img.spaces.active.image.name if c.img.spaces.active.image else None
     st["export"] = {"exists": os.path.isfile(exp_path)}
     if os.path.isfile(exp_path):
         with open(exp_path) as fh:
@@ -415,19 +445,25 @@ def scenario():
                              "intrinsics": d.get("intrinsics")})
     log(f"export: {st['export']}")
 
-    # bad input 1: Import a malformed JSON file -> ERROR report, nothing changed
+
+def import_malformed_step(c):
+    """Bad input 1: Import a malformed JSON file -> ERROR report, nothing changed."""
+    st = c.st
     bad = os.path.join(OUT, "malformed.json")
     with open(bad, "w") as fh:
         fh.write('{"format": "linepose-pairs/1", "image": {"width": 1280, "height": 960}, "pairs": [')
     fp = fingerprint()
-    R["reports"]["import_malformed"] = yield from file_op(io_row, "import_pairs", bad)
+    R["reports"]["import_malformed"] = yield from file_op(c.io_row, "import_pairs", bad)
     st["import_malformed_unchanged"] = fingerprint() == fp
     log(f"malformed import: reports {R['reports']['import_malformed']}, unchanged {st['import_malformed_unchanged']}")
     shot("error_import_malformed")
 
-    # the pair checkbox (Image Editor sidebar, pairs list): off, re-solve, on, re-solve
+
+def checkbox_step(c):
+    """The pair checkbox (Image Editor sidebar, pairs list): off, re-solve, on, re-solve."""
+    st, img = c.st, c.img
     yield from scroll(img, 'UP')
-    lo = top.get("pair", (0, win().height - region(img, 'UI').y - region(img, 'UI').height))[1] + 14
+    lo = c.top.get("pair", (0, win().height - region(img, 'UI').y - region(img, 'UI').height))[1] + 14
     hi = lo + 240
     boxes = yield from scan(img, dx=34, step=8, keys="ctrl+shift+c",
                             pattern=r"pairs\[(\d+)\]\.enabled", y_range=(lo, hi))
@@ -443,7 +479,7 @@ def scenario():
         """Click the checkbox (pair k enabled == want afterwards), click Solve; pair k and the result."""
         yield from press(pos, f"pair checkbox ({tag})", lambda: photo().pairs[k].enabled == want)
         before = reports()
-        yield from press_op(need(low2, "solve"), f"solve (pair {tag})", before)
+        yield from press_op(need(c.low2, "solve"), f"solve (pair {tag})", before)
         yield 1.0
         p = photo()
         return {"enabled": p.pairs[k].enabled, "residual": p.pairs[k].residual_px, "inlier": p.pairs[k].inlier,
@@ -455,14 +491,17 @@ def scenario():
     st["checkbox"]["on"] = yield from toggle_and_solve("on", True)
     log(f"checkbox: {st['checkbox']}")
 
-    # bad input 2: Solve with only 3 enabled pairs -> ERROR report, the solution and camera unchanged
+
+def solve_3_pairs_step(c):
+    """Bad input 2: Solve with only 3 enabled pairs -> ERROR report, the solution and camera unchanged."""
+    st = c.st
     p = photo()
     for i, q in enumerate(p.pairs):
         q.enabled = i < 3
     yield 0.5
     fp = fingerprint()
     before = reports()
-    yield from press_op(need(low2, "solve"), "solve (3 pairs)", before)
+    yield from press_op(need(c.low2, "solve"), "solve (3 pairs)", before)
     yield 1.0
     R["reports"]["solve_3_pairs"] = new_reports(before)
     st["solve_3_pairs_unchanged"] = fingerprint() == fp
@@ -470,15 +509,18 @@ def scenario():
     shot("error_solve_3_pairs")
     for q in p.pairs:
         q.enabled = True
-    with override(img, 'UI'):
+    with override(c.img, 'UI'):
         bpy.ops.linepose.solve()
 
-    # the line tool: Draw Lines button, then a right-click in the photo leaves it
+
+def draw_tool_step(c):
+    """The line tool: Draw Lines button, then a right-click in the photo leaves it."""
+    st = c.st
     draw = __import__(MOD + ".operators.draw", fromlist=["STATE"])
-    yield from press(need(top, "draw_lines"), "draw_lines", lambda: draw.STATE["running"])
+    yield from press(need(c.top, "draw_lines"), "draw_lines", lambda: draw.STATE["running"])
     yield 0.5
     st["tool_running_after_click"] = draw.STATE["running"]
-    reg = region(img)
+    reg = region(c.img)
     shot("draw_tool_running")
     sx, sy = gui.to_screen(reg, reg.width * 0.3, reg.height * 0.15)
     gui._x("mousemove", int(sx), int(sy), "sleep", 0.2, "click", 3)
@@ -488,8 +530,11 @@ def scenario():
     log(f"draw tool: running {st['tool_running_after_click']} -> after right-click "
         f"{st['tool_running_after_right_click']}")
 
-    # bad input 3: Project Photo while the active photo was never solved -> ERROR, materials unchanged
-    with override(img):
+
+def project_unsolved_step(c):
+    """Bad input 3: Project Photo while the active photo was never solved -> ERROR, materials unchanged."""
+    st = c.st
+    with override(c.img):
         bpy.ops.linepose.add_photo(filepath=os.path.join(SAMPLE, "photo2.jpg"))
     st["second_photo"] = {"name": photo().name, "solved": photo().solved, "camera": bool(photo().camera)}
     b = bpy.data.objects["Building"]
@@ -498,7 +543,7 @@ def scenario():
     bpy.context.view_layer.objects.active = b
     mats = materials(b)
     yield 1.0
-    low3 = yield from scan_bottom(v3d)
+    low3 = yield from scan_bottom(c.v3d)
     before = reports()
     yield from press_op(need(low3, "project_photo"), "project_photo (unsolved)", before)
     yield 1.0
@@ -506,7 +551,6 @@ def scenario():
     st["project_unsolved_unchanged"] = materials(b) == mats
     log(f"project unsolved: {R['reports']['project_unsolved']}, unchanged {st['project_unsolved_unchanged']}")
     shot("error_project_unsolved")
-    R["all_reports"] = reports()
 
 
 def finish():

@@ -13,6 +13,7 @@ pairs file (examples/sample/photo_pairs.json), i.e. 0.7 px noise around the trut
 mesh edge on that pair's world line.
 """
 
+import importlib.util
 import json
 import os
 import sys
@@ -22,8 +23,10 @@ import gui
 import numpy as np
 from bpy_extras.view3d_utils import location_3d_to_region_2d
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+# guilib.py sits next to this script; blender --python does not put this folder on sys.path: load it by its path
+_spec = importlib.util.spec_from_file_location("guilib", os.path.join(os.path.dirname(__file__), "guilib.py"))
+guilib = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(guilib)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP = argv[0]

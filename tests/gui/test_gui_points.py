@@ -9,31 +9,24 @@ the clicked point, Ctrl+Z brings it back; the solve with 65 lines + 3 points fin
 point a small residual; a point moved 47 px becomes an outlier.
 """
 
-import importlib
 import json
 import os
 import shutil
-import sys
 
+import addon_session
 import numpy as np
 import pytest
+import test_gui_workflow as twf  # (pytest puts tests/gui, this file's folder, on sys.path)
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-twf = importlib.import_module("test_gui_workflow")
 pytestmark = twf.pytestmark
 
 
-def test_point_pairs_in_real_window(tmp_path):
-    sys.path.insert(0, os.path.join(twf.ROOT, "tools"))
-    try:
-        import build_extension
-    finally:
-        sys.path.pop(0)
+def test_point_pairs_in_real_window():
     out_dir = os.path.join(twf.ART, "points")
     shutil.rmtree(out_dir, ignore_errors=True)
     dist = os.path.join(twf.ART, "points_dist")
     shutil.rmtree(dist, ignore_errors=True)
-    zip_path = build_extension.build(twf.ROOT, dist)
+    zip_path = addon_session.build_zip(dist)
     rc, out = twf._run_gui("tests/gui/gui_points.py", twf._in_project(zip_path), twf._in_project(out_dir))
     assert "GUI-POINTS-DONE" in out, out[-3000:]
     assert "Traceback" not in out, out[-3000:]

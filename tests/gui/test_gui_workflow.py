@@ -18,6 +18,7 @@ import shutil
 import subprocess
 import sys
 
+import addon_session
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -38,14 +39,9 @@ def _in_project(path):
 def gui_inputs():
     """(zip, model obj) inside the checkout (blender-gui sees the checkout as /project)."""
     os.makedirs(ART, exist_ok=True)
-    sys.path.insert(0, os.path.join(ROOT, "tools"))
-    try:
-        import build_extension
-    finally:
-        sys.path.pop(0)
     dist = os.path.join(ART, "dist")
     shutil.rmtree(dist, ignore_errors=True)
-    zip_path = build_extension.build(ROOT, dist)
+    zip_path = addon_session.build_zip(dist)
     obj = os.path.join(ART, "sample_model.obj")
     subprocess.run([sys.executable, os.path.join(ROOT, "tests", "gui", "export_sample_model.py"), obj],
                    check=True, capture_output=True, cwd=ROOT)
