@@ -17,6 +17,7 @@ from __future__ import annotations
 from ..solver import SolverError
 from .camera import create_or_update_camera
 from .core.chain import COLLINEAR_ANGLE as COLLINEAR_ANGLE
+from .core.detection import detect_lines
 from .core.lines import add_lines_3d_from_edit_mesh, remove_line_2d, remove_line_3d
 from .core.pairs import enabled_pairs, pair_lines, unpair
 from .core.pairs_io import export_pairs, import_pairs
@@ -31,28 +32,34 @@ from .core.points import (
     set_point_2d,
 )
 from .core.solving import solve_photo
+from .core.suggestion import AutoResult, accept_suggestions, auto_pairs, reject_suggestion, suggest_pairs
 from .properties import LinePoseError, PhotoError, active_photo
 from .properties import image_size as image_size
 from .properties import new_uid as new_uid
 from .properties import photo_intrinsics as photo_intrinsics
 
 __all__ = [
+    "AutoResult",
     "LinePoseError",
     "PhotoError",
     "SolverError",
+    "accept_suggestions",
     "active_photo",
     "add_lines_3d_from_edit_mesh",
     "add_photo",
     "add_point_pair",
     "add_point_pair_from_edit_mesh",
     "apply_exif",
+    "auto_pairs",
     "create_or_update_camera",
+    "detect_lines",
     "enabled_pairs",
     "enabled_points",
     "export_pairs",
     "import_pairs",
     "pair_lines",
     "point_values",
+    "reject_suggestion",
     "remove_line_2d",
     "remove_line_3d",
     "remove_photo",
@@ -60,5 +67,6 @@ __all__ = [
     "selected_vertex",
     "set_point_2d",
     "solve_photo",
+    "suggest_pairs",
     "unpair",
 ]

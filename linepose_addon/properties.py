@@ -75,6 +75,59 @@ class LinePosePointPair(bpy.types.PropertyGroup):
     exact: StringProperty(name="Exact Values", options={'HIDDEN'})
 
 
+class LinePoseDetection(bpy.types.PropertyGroup):
+    """A straight edge segment found on the photo (``headless.detect_lines``), strongest first."""
+
+    p1: FloatVectorProperty(name="Start", size=2, description="Start point in photo pixels (top-left origin, y down)")
+    p2: FloatVectorProperty(name="End", size=2, description="End point in photo pixels (top-left origin, y down)")
+    strength: FloatProperty(name="Strength", description="Contrast times length of the edge")
+    contrast: FloatProperty(name="Contrast", description="Mean intensity step across the edge (0..1, linear)")
+
+
+class LinePoseSuggestion(bpy.types.PropertyGroup):
+    """A suggested pair: a detected segment and the model edge it shows (``headless.suggest_pairs``)."""
+
+    p1: FloatVectorProperty(name="Start", size=2, description="Start of the detected segment, photo pixels")
+    p2: FloatVectorProperty(name="End", size=2, description="End of the detected segment, photo pixels")
+    w1: FloatVectorProperty(name="World Start", size=3, subtype='XYZ', unit='LENGTH',
+                            description="Point of the model edge under the segment's start (world)")
+    w2: FloatVectorProperty(name="World End", size=3, subtype='XYZ', unit='LENGTH',
+                            description="Point of the model edge under the segment's end (world)")
+    source: StringProperty(name="Source", description="Object the model edge belongs to")
+    score: FloatProperty(name="Score", description="Match score (overlap x contrast, weighted by distance)")
+    distance_px: FloatProperty(name="Distance", subtype='PIXEL',
+                               description="Distance of the segment from the projected model edge")
+    detection: IntProperty(name="Detection", default=-1, description="Index of the detection it was made from")
+
+
+class LinePoseRejected(bpy.types.PropertyGroup):
+    """A suggestion the user rejected: not suggested again (same segment on the same model edge)."""
+
+    p1: FloatVectorProperty(name="Start", size=2)
+    p2: FloatVectorProperty(name="End", size=2)
+    w1: FloatVectorProperty(name="World Start", size=3)
+    w2: FloatVectorProperty(name="World End", size=3)
+
+
+class LinePoseDetectSettings(bpy.types.PropertyGroup):
+    """Options of Detect Lines and Suggest Pairs (Scene.linepose.detect)."""
+
+    min_contrast: FloatProperty(name="Min Contrast", default=0.02, min=0.001, max=1.0,
+                                description="Smallest intensity step that is an edge (0..1, linear)")
+    min_length_px: FloatProperty(name="Min Length", default=12.0, min=3.0, subtype='PIXEL',
+                                 description="Shortest segment kept")
+    edge_angle: FloatProperty(name="Edge Angle", default=0.5235988, min=0.0, max=3.14159, subtype='ANGLE',
+                              description="Model edges whose faces meet at more than this are candidates")
+    use_sharp: BoolProperty(name="Sharp", default=True, description="Edges marked Sharp are candidates")
+    use_seam: BoolProperty(name="Seam", default=True, description="Edges marked Seam are candidates")
+    use_materials: BoolProperty(name="Material Borders", default=True,
+                                description="Edges between faces of different materials are candidates")
+    all_edges: BoolProperty(name="All Edges", default=False,
+                            description="Every edge of the objects is a candidate, not only the ones a photo shows")
+    use_selected: BoolProperty(name="Selected Objects", default=False,
+                               description="Suggest from the selected mesh objects instead of the paired ones")
+
+
 def _poll_camera(_self, obj):
     return obj.type == 'CAMERA'
 
@@ -120,6 +173,12 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     points: CollectionProperty(type=LinePosePointPair)
     active_point_index: IntProperty(name="Active Point Pair", default=0)
 
+    detections: CollectionProperty(type=LinePoseDetection)
+    detect_seconds: FloatProperty(name="Detection Time", description="How long the last detection took (s)")
+    suggestions: CollectionProperty(type=LinePoseSuggestion)
+    active_suggestion_index: IntProperty(name="Active Suggestion", default=0)
+    rejected: CollectionProperty(type=LinePoseRejected)
+
     camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=_poll_camera,
                             description="The Blender camera of this photo")
 
@@ -150,9 +209,11 @@ class LinePoseSettings(bpy.types.PropertyGroup):
                              description="Refine drawn line endpoints to image edges")
     live_solve: BoolProperty(name="Live Solve", default=False,
                              description="Solve again whenever a line or pair changes")
+    detect: PointerProperty(type=LinePoseDetectSettings)
 
 
-CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePointPair, LinePosePhoto, LinePoseSettings)
+CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePointPair, LinePoseDetection, LinePoseSuggestion,
+           LinePoseRejected, LinePoseDetectSettings, LinePosePhoto, LinePoseSettings)
 
 
 def register():

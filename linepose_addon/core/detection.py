@@ -1,0 +1,98 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Detect Lines: the straight edge segments of a photo, stored in the photo (``photo.detections``).
+
+The pixels are read once from the bpy Image (``snapping.image_array``: row 0 = top) and, for an 8-bit sRGB
+image, decoded to linear light first: a camera's anti-aliased edge is symmetric in linear light, so its gradient
+peak (the sub-pixel edge) is not pulled towards the brighter side. The detector itself is pure NumPy
+(``linepose_addon.detect.segments``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..detect.segments import Detections, DetectOptions, detect_segments
+from ..properties import LinePoseError, image_size
+from ..snapping import image_array
+from ..texture.colour import srgb_decode
+
+
+def photo_pixels(photo) -> np.ndarray:
+    """(H, W, 3) float32 linear RGB of the photo's image, row 0 = top. PhotoError if it has none / is unreadable."""
+    image_size(photo)
+    img = photo.image
+    a = image_array(img)
+    if not getattr(img, "is_float", False) and img.colorspace_settings.name in ("sRGB", "sRGB OETF"):
+        # 8-bit values: decode through a table of the 256 levels
+        a = _SRGB_TABLE[np.clip(np.rint(a * 255.0), 0, 255).astype(np.uint8)]
+    return a
+
+
+_SRGB_TABLE = srgb_decode(np.arange(256) / 255.0).astype(np.float32)
+
+
+def options_from_settings(settings) -> DetectOptions:
+    """``DetectOptions`` from a ``LinePoseDetectSettings`` (or the defaults when None)."""
+    if settings is None:
+        return DetectOptions()
+    return DetectOptions(min_contrast=float(settings.min_contrast), min_length_px=float(settings.min_length_px))
+
+
+def _check_region(region, w: int, h: int):
+    if region is None:
+        return None
+    try:
+        x0, y0, x1, y1 = (float(v) for v in region)
+    except (TypeError, ValueError):
+        raise LinePoseError(f"Region must be (x0, y0, x1, y1) in pixels, got {region!r}") from None
+    x0, x1 = sorted((x0, x1))
+    y0, y1 = sorted((y0, y1))
+    if x1 - x0 < 3 or y1 - y0 < 3 or x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
+        raise LinePoseError(f"Region ({x0:.0f}, {y0:.0f})–({x1:.0f}, {y1:.0f}) px has no part of the {w}x{h} photo")
+    return x0, y0, x1, y1
+
+
+def store_detections(photo, D: Detections) -> None:
+    """Replace ``photo.detections`` with ``D`` (strongest first)."""
+    photo.detections.clear()
+    for i in range(len(D)):
+        item = photo.detections.add()
+        item.p1, item.p2 = D.p1[i].tolist(), D.p2[i].tolist()
+        item.strength, item.contrast = float(D.strength[i]), float(D.contrast[i])
+    photo.detect_seconds = float(D.seconds)
+
+
+def stored_detections(photo) -> Detections:
+    """The photo's stored detections as a ``Detections`` record (their edge points are not stored: ``points``
+    is empty)."""
+    n = len(photo.detections)
+    p1 = np.empty(2 * n)
+    p2 = np.empty(2 * n)
+    st = np.empty(n)
+    co = np.empty(n)
+    photo.detections.foreach_get("p1", p1)
+    photo.detections.foreach_get("p2", p2)
+    photo.detections.foreach_get("strength", st)
+    photo.detections.foreach_get("contrast", co)
+    p1, p2 = p1.reshape(-1, 2), p2.reshape(-1, 2)
+    length = np.hypot(*(p2 - p1).T)
+    w, h = image_size(photo)
+    return Detections(p1, p2, st, co, length, np.zeros(n), np.zeros((0, 2)), np.zeros(n + 1, dtype=np.int64),
+                      (h, w))
+
+
+def detect_lines(photo, *, region=None, options: DetectOptions | None = None, store: bool = True) -> Detections:
+    """The straight edge segments of the photo (or of ``region`` (x0, y0, x1, y1) px), strongest first.
+
+    With ``store`` they replace ``photo.detections`` (the overlay and Suggest Pairs read them there). Returns the
+    full record, edge points included. PhotoError (nothing changed) when the photo has no readable image,
+    LinePoseError for a region outside it.
+    """
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    w, h = image_size(photo)
+    reg = _check_region(region, w, h)
+    D = detect_segments(photo_pixels(photo), options, region=reg)
+    if store:
+        store_detections(photo, D)
+    return D

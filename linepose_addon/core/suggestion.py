@@ -1,0 +1,309 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Suggest Pairs: the model edges the photo's camera sees, matched with the detected segments.
+
+Where the camera comes from: the photo's last solve (the pose and, from its enabled pairs, how uncertain it is),
+or a camera object placed by hand (``photo.camera``; it is first aligned to the photo, see
+``detect/align.py``). What is projected: the candidate edges (``detect/lines3d.py``) of the paired objects (the
+sources of the photo's 3D lines), or of the selected ones; what hides them: every mesh the render sees (depth
+test). The suggestions go to ``photo.suggestions``; accepting one adds its 2D line, its 3D line (the piece of
+the model edge under the segment) and their pair. Rejected suggestions are remembered and not suggested again.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from ..camera import blender_matrix_world_to_pose
+from ..detect import align as _align
+from ..detect import grow as _grow
+from ..detect.lines3d import CandidateOptions, MeshEdges, candidate_lines
+from ..detect.visibility import depth_map, visible_pieces
+from ..properties import LinePoseError, new_uid, photo_intrinsics
+from ..texture.views import scene_triangles
+from .detection import detect_lines, stored_detections
+from .pairs import enabled_pairs, pair_lines
+from .solving import solve_photo
+
+
+def candidate_options(settings) -> CandidateOptions:
+    """``CandidateOptions`` from a ``LinePoseDetectSettings`` (defaults when None)."""
+    if settings is None:
+        return CandidateOptions()
+    return CandidateOptions(angle_deg=float(np.degrees(settings.edge_angle)), use_sharp=settings.use_sharp,
+                            use_seam=settings.use_seam, use_materials=settings.use_materials,
+                            all_edges=settings.all_edges)
+
+
+def _edge_flags(me, name: str, n: int) -> np.ndarray:
+    attr = me.attributes.get(name)
+    out = np.zeros(n, dtype=bool)
+    if attr is not None and attr.domain == 'EDGE' and attr.data_type == 'BOOLEAN':
+        attr.data.foreach_get("value", out)
+    return out
+
+
+def mesh_edges(obj, depsgraph) -> MeshEdges:
+    """The evaluated mesh of ``obj`` (modifiers applied) in world coordinates, as the candidate test needs it."""
+    ev = obj.evaluated_get(depsgraph)
+    me = ev.to_mesh()
+    try:
+        M = np.array(ev.matrix_world, dtype=float)
+        nv, ne, nl, nf = len(me.vertices), len(me.edges), len(me.loops), len(me.polygons)
+        co = np.empty(nv * 3)
+        me.vertices.foreach_get("co", co)
+        edges = np.empty(ne * 2, dtype=np.int64)
+        me.edges.foreach_get("vertices", edges)
+        loop_edge = np.empty(nl, dtype=np.int64)
+        me.loops.foreach_get("edge_index", loop_edge)
+        total = np.empty(nf, dtype=np.int64)
+        me.polygons.foreach_get("loop_total", total)
+        normals = np.empty(nf * 3)
+        me.polygons.foreach_get("normal", normals)
+        mat = np.empty(nf, dtype=np.int64)
+        me.polygons.foreach_get("material_index", mat)
+        seam = _edge_flags(me, ".uv_seam", ne)
+        if not seam.any() and hasattr(me.edges, "foreach_get") and ne and hasattr(me.edges[0], "use_seam"):
+            me.edges.foreach_get("use_seam", seam)
+        sharp = _edge_flags(me, "sharp_edge", ne)
+        nrm = normals.reshape(-1, 3) @ np.linalg.inv(M[:3, :3])      # normals transform by the inverse transpose
+        nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
+        return MeshEdges(name=obj.name, positions=co.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3],
+                         edges=edges.reshape(-1, 2), loop_edge=loop_edge,
+                         loop_face=np.repeat(np.arange(nf), total), face_normals=nrm, face_material=mat,
+                         sharp=sharp, seam=seam)
+    finally:
+        ev.to_mesh_clear()
+
+
+def model_objects(context_or_scene, photo, objects=None) -> list:
+    """The mesh objects to suggest from: ``objects`` (objects or names), else the photo's paired objects (the
+    sources of its 3D lines), else the selected mesh objects, else the active one. LinePoseError if none."""
+    scene = getattr(context_or_scene, "scene", context_or_scene)
+    if objects is not None:
+        found = [bpy.data.objects.get(o) if isinstance(o, str) else o for o in objects]
+        bad = [str(o) for o, f in zip(objects, found) if f is None or f.type != 'MESH']
+        if bad:
+            raise LinePoseError(f"Not mesh objects: {', '.join(bad)}")
+        return found
+    use_selected = getattr(getattr(scene.linepose, "detect", None), "use_selected", False)
+    names = [] if use_selected else sorted({ln.source for ln in photo.lines_3d if ln.source})
+    found = [o for o in (bpy.data.objects.get(n) for n in names) if o is not None and o.type == 'MESH']
+    if not found:
+        layer = bpy.context.view_layer
+        found = [o for o in scene.objects if o.type == 'MESH' and o.select_get(view_layer=layer)]
+        if not found and layer.objects.active is not None and layer.objects.active.type == 'MESH':
+            found = [layer.objects.active]
+    if not found:
+        raise LinePoseError("No model to suggest from: pair a few lines first, or select the mesh objects")
+    return found
+
+
+@dataclass
+class Start:
+    """Where a suggestion round starts: pose, its covariance, the user's pairs, whether it was aligned."""
+
+    R: np.ndarray
+    t: np.ndarray
+    cov: np.ndarray
+    fixed_2d: np.ndarray
+    fixed_3d: np.ndarray
+    aligned: bool = False
+    seconds: float = 0.0
+
+
+@dataclass
+class Model:
+    """The candidate 3D lines (with their objects' names) and the scene's triangles for the depth test."""
+
+    lines: np.ndarray
+    names: list
+    triangles: np.ndarray
+
+
+def load_model(scene, photo, objects=None) -> Model:
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    objs = model_objects(scene, photo, objects)
+    opts = candidate_options(getattr(scene.linepose, "detect", None))
+    L3, names = candidate_lines([mesh_edges(o, depsgraph) for o in objs], opts)
+    if not len(L3):
+        raise LinePoseError(f"No candidate edges on {', '.join(o.name for o in objs)}: widen to All Edges")
+    return Model(L3, names, scene_triangles(depsgraph))
+
+
+def start_pose(photo, D, model: Model, K, *, from_camera: bool = False) -> Start:
+    """The pose a round starts from (see the module docstring). LinePoseError without a camera."""
+    _, F2, F3 = enabled_pairs(photo)
+    if photo.solved and not from_camera:
+        R = np.array(photo.rotation, dtype=float).reshape(3, 3)
+        t = np.array(photo.translation, dtype=float)
+        if len(F2):
+            return Start(R, t, _grow.pose_covariance(R, t, K, F2, F3), F2, F3)
+    if photo.camera is None:
+        raise LinePoseError("No camera: solve the photo from a few pairs, or give it a camera placed by hand")
+    t0 = time.perf_counter()
+    R, t = blender_matrix_world_to_pose(photo.camera.matrix_world)
+    R, t = np.asarray(R, dtype=float), np.asarray(t, dtype=float)
+    V = visible_pieces(model.lines, R, t, K, depth_map(model.triangles, R, t, K))
+    if not len(V):
+        raise LinePoseError("No model edge is in view of the camera: look through it and aim it at the model")
+    A = _align.align_pose(D, model.lines, V, K, R, t)
+    if len(A.line) < 3:
+        raise LinePoseError("The camera is too far off to match the model's edges: move it closer to the photo's view")
+    L2 = np.stack([D.p1[A.segment], D.p2[A.segment]], axis=1)
+    L3 = _grow.lines_under(model.lines[A.line], D.p1[A.segment], D.p2[A.segment], A.rotation, A.translation, K)
+    return Start(A.rotation, A.translation, _grow.pose_covariance(A.rotation, A.translation, K, L2, L3), F2, F3,
+                 aligned=True, seconds=time.perf_counter() - t0)
+
+
+def _known(photo, p1, p2, tol_px: float = 2.0) -> bool:
+    """Whether a 2D line of the photo, or a rejected suggestion, already covers the segment p1-p2."""
+    seg = np.array([p1, p2], dtype=float)
+    for item in list(photo.lines_2d) + list(photo.rejected):
+        a, b = np.array(item.p1, dtype=float), np.array(item.p2, dtype=float)
+        d = b - a
+        ln = float(np.hypot(*d))
+        if ln < 1e-9:
+            continue
+        u = d / ln
+        n = np.array([-u[1], u[0]])
+        if np.abs((seg - a) @ n).max() > tol_px:
+            continue
+        t = np.sort((seg - a) @ u)
+        if min(t[1], ln) - max(t[0], 0.0) >= 0.5 * (t[1] - t[0]):
+            return True
+    return False
+
+
+def _detections(photo):
+    if not len(photo.detections):
+        detect_lines(photo)
+    return stored_detections(photo)
+
+
+def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | None = None,
+                  from_camera: bool = False) -> list[int]:
+    """Suggest pairs for the photo from its camera (see the module docstring); replaces ``photo.suggestions``
+    and returns their indices (best first). Detects the lines first when the photo has none.
+
+    LinePoseError (nothing changed) without a camera, without a model, or when no model edge is in view.
+    """
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    K = photo_intrinsics(photo)
+    model = load_model(scene, photo, objects)
+    D = _detections(photo)
+    st = start_pose(photo, D, model, K, from_camera=from_camera)
+    rd = _grow.suggest(D, model.lines, model.triangles, K, st.R, st.t, st.cov, options)
+    if not len(rd.visible):
+        raise LinePoseError("No model edge is in view of the camera")
+    M = rd.matches
+    W = _grow.lines_under(model.lines[M.line], D.p1[M.segment], D.p2[M.segment], st.R, st.t, K)
+    photo.suggestions.clear()
+    for k in range(len(M)):
+        s = int(M.segment[k])
+        if _known(photo, D.p1[s], D.p2[s]):
+            continue
+        item = photo.suggestions.add()
+        item.p1, item.p2 = D.p1[s].tolist(), D.p2[s].tolist()
+        item.w1, item.w2 = W[k, 0].tolist(), W[k, 1].tolist()
+        item.source = model.names[int(M.line[k])]
+        item.score, item.distance_px, item.detection = float(M.score[k]), float(M.distance_px[k]), s
+    photo.active_suggestion_index = 0
+    return list(range(len(photo.suggestions)))
+
+
+def _add_pair(photo, p1, p2, w1, w2, source) -> int:
+    line = photo.lines_2d.add()
+    line.uid = new_uid(photo.lines_2d)
+    line.p1, line.p2 = list(p1), list(p2)
+    l3 = photo.lines_3d.add()
+    l3.uid = new_uid(photo.lines_3d)
+    l3.p1, l3.p2, l3.source = list(w1), list(w2), source
+    return pair_lines(photo, line.uid, l3.uid)
+
+
+def accept_suggestions(photo, indices=None) -> list[int]:
+    """Turn suggestions (default: all) into pairs; returns the new pairs' indices. The accepted suggestions
+    leave the list. LinePoseError for an index that is not a suggestion (nothing changed)."""
+    n = len(photo.suggestions)
+    idx = list(range(n)) if indices is None else sorted({int(i) for i in indices})
+    bad = [i for i in idx if not 0 <= i < n]
+    if bad:
+        raise LinePoseError(f"No suggestion at index {bad[0]} ({n} suggestions)")
+    out = []
+    for i in idx:
+        s = photo.suggestions[i]
+        out.append(_add_pair(photo, s.p1, s.p2, s.w1, s.w2, s.source))
+    for i in reversed(idx):
+        photo.suggestions.remove(i)
+    photo.active_suggestion_index = min(photo.active_suggestion_index, max(len(photo.suggestions) - 1, 0))
+    return out
+
+
+def reject_suggestion(photo, index: int) -> None:
+    """Drop a suggestion and remember it, so it is not suggested again."""
+    n = len(photo.suggestions)
+    if not 0 <= index < n:
+        raise LinePoseError(f"No suggestion at index {index} ({n} suggestions)")
+    s = photo.suggestions[index]
+    r = photo.rejected.add()
+    r.p1, r.p2, r.w1, r.w2 = s.p1, s.p2, s.w1, s.w2
+    photo.suggestions.remove(index)
+    photo.active_suggestion_index = min(photo.active_suggestion_index, max(len(photo.suggestions) - 1, 0))
+
+
+@dataclass
+class AutoResult:
+    """What :func:`auto_pairs` did: pairs added, rounds run, seconds per round (the first includes aligning
+    a hand-placed camera), whether the start was aligned, and the final solve's ``PoseResult``."""
+
+    added: int
+    rounds: int
+    seconds: list = field(default_factory=list)
+    aligned: bool = False
+    result: object = None
+
+
+def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.GrowOptions | None = None,
+               from_camera: bool = False) -> AutoResult:
+    """Suggest, accept and solve in rounds (robust solves drop wrong matches) until nothing new is found or
+    ``rounds`` ran, then add the final solve's inlier matches as pairs and solve the photo with every enabled
+    pair. LinePoseError / SolverError (nothing changed) as :func:`suggest_pairs` and ``solve_photo``."""
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    K = photo_intrinsics(photo)
+    model = load_model(scene, photo, objects)
+    D = _detections(photo)
+    st = start_pose(photo, D, model, K, from_camera=from_camera)
+    opts = options or _grow.GrowOptions(rounds=rounds)
+    if opts.rounds != rounds:
+        opts = _grow.GrowOptions(**{**opts.__dict__, "rounds": rounds})
+    G = _grow.grow(D, model.lines, model.triangles, K, st.R, st.t, lines_2d_fixed=st.fixed_2d,
+                   lines_3d_fixed=st.fixed_3d, cov=st.cov, opts=opts)
+    if not len(G.line):
+        raise LinePoseError("No detected segment matches a model edge: check the camera and the photo")
+    W = _grow.lines_under(model.lines[G.line], D.p1[G.segment], D.p2[G.segment], G.rotation, G.translation, K)
+    counts = (len(photo.lines_2d), len(photo.lines_3d), len(photo.pairs))
+    added = 0
+    for k in range(len(G.line)):
+        s = int(G.segment[k])
+        if _known(photo, D.p1[s], D.p2[s]):
+            continue
+        _add_pair(photo, D.p1[s], D.p2[s], W[k, 0], W[k, 1], model.names[int(G.line[k])])
+        added += 1
+    try:
+        res = solve_photo(scene, photo, use_last_pose=False)
+    except Exception:
+        for coll, n in zip((photo.lines_2d, photo.lines_3d, photo.pairs), counts):
+            while len(coll) > n:
+                coll.remove(len(coll) - 1)
+        raise
+    photo.suggestions.clear()
+    secs = list(G.seconds)
+    if secs:
+        secs[0] += st.seconds
+    return AutoResult(added, len(G.rounds), secs, st.aligned, res)
