@@ -146,7 +146,8 @@ class Bench:
         d_tru = camera_delta(res.rotation, res.camera_center, ref, self.geometry.opk_from_rotation) - \
             camera_delta(truth.R, truth.C, ref, self.geometry.opk_from_rotation)
         self.rows.append(dict(photo=photo_name, what=what, pairs=len(used),
-                              correct=float(np.mean(used)) if used else 0.0, rounds=rounds, seconds=max(seconds) if len(seconds) else 0.0,
+                              correct=float(np.mean(used)) if used else 0.0, rounds=rounds,
+                              seconds=max(seconds) if len(seconds) else 0.0,
                               ref=float(np.abs(d_ref).max()), truth=float(np.abs(d_tru).max())))
 
     # --- scenarios ------------------------------------------------------------------------------------

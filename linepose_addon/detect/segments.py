@@ -234,27 +234,59 @@ def _pieces(xy: np.ndarray, labels: np.ndarray, w: np.ndarray, n: int) -> _Piece
     return _Pieces(mom, c, d, t0, t1)
 
 
-def _candidate_pairs(angle: np.ndarray, max_diff: float) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j) whose angles (mod π) differ by at most ``max_diff`` (radians), via a sort."""
+def _cell_pairs(cell: np.ndarray, shift: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), i ≠ j, with ``cell[j] == cell[i] + shift`` (i < j when shift is 0), via a sort."""
+    order = np.argsort(cell, kind="stable")
+    sc = cell[order]
+    lo = np.searchsorted(sc, sc + shift, side="left")
+    hi = np.searchsorted(sc, sc + shift, side="right")
+    if shift == 0:
+        lo = np.arange(len(sc)) + 1
+    cnt = np.maximum(hi - lo, 0)
+    i = np.repeat(np.arange(len(sc)), cnt)
+    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    return order[i], order[lo[i] + k]
+
+
+def _candidate_pairs(angle: np.ndarray, centre: np.ndarray, lengths: np.ndarray, max_diff: float,
+                     gap: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j) of pieces whose angles (mod π) differ by at most about ``max_diff`` (radians) and whose
+    lines lie close: each piece goes into a cell of (angle, offset of its line) in two grids whose angle bins
+    (2 ``max_diff`` wide) are shifted by half a bin, so two nearly parallel pieces share a bin in one of them;
+    offsets are measured across the bin's middle direction in bins as wide as the largest drift that direction
+    allows between two pieces that could be joined."""
     n = len(angle)
-    order = np.argsort(angle)
-    a = angle[order]
-    ext = np.concatenate([a, a + np.pi])                    # wrap around π
-    ext_idx = np.concatenate([order, order])
-    hi = np.searchsorted(ext, a + max_diff, side="right")
-    cnt = np.minimum(hi - np.arange(n) - 1, n - 1)
-    cnt = np.maximum(cnt, 0)
-    i = np.repeat(np.arange(n), cnt)
-    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
-    j = ext_idx[i + k]
-    return order[i], j
+    if n < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    w = 2.0 * max_diff
+    nb = int(np.ceil(np.pi / w))
+    reach = float(np.max(lengths, initial=0.0)) + gap
+    rho_w = max(4.0, reach * np.sin(w) + 2.0)
+    out_i, out_j = [], []
+    for half in (0.0, 0.5):
+        ab = np.floor(angle / w + half).astype(np.int64)
+        th = (ab + 0.5 - half) * w
+        ab %= nb
+        rho = -np.sin(th) * centre[:, 0] + np.cos(th) * centre[:, 1]
+        rb = np.floor(rho / rho_w).astype(np.int64)
+        rb -= rb.min()
+        cell = ab * (int(rb.max()) + 2) + rb
+        for shift in (0, 1):
+            i, j = _cell_pairs(cell, shift)
+            out_i.append(i)
+            out_j.append(j)
+    i, j = np.concatenate(out_i), np.concatenate(out_j)
+    key = np.unique(np.minimum(i, j) * n + np.maximum(i, j))
+    return key // n, key % n
 
 
 def _merge(P: _Pieces, opts: DetectOptions) -> np.ndarray:
     """Group label (n,) of each piece after joining collinear neighbours (a piece alone keeps its own)."""
     n = len(P.c)
     angle = np.mod(np.arctan2(P.d[:, 1], P.d[:, 0]), np.pi)
-    i, j = _candidate_pairs(angle, np.radians(opts.merge_angle_deg))
+    i, j = _candidate_pairs(angle, P.c, P.t1 - P.t0, np.radians(opts.merge_angle_deg), opts.merge_gap_px)
+    keep = np.abs(np.sin(angle[i] - angle[j])) <= np.sin(np.radians(opts.merge_angle_deg))
+    i, j = i[keep], j[keep]
     e1, e2 = P.ends
     nrm = np.stack([-P.d[:, 1], P.d[:, 0]], axis=1)
 

@@ -212,10 +212,9 @@ def test_matching_picks_the_edge_not_its_parallels(det, linepose):
     tight = mt.match_lines(V, D, np.full((2, 2), 0.5))
     got = {(int(a), int(b)) for a, b in zip(tight.line, tight.segment)}
     assert (0, 0) in got and (0, 1) in got and (0, 2) not in got    # both collinear pieces, not the parallel
-    assert (1, 3) not in got
+    assert (1, 3) not in got                                        # 6 px off line 1: outside its tight gate
     wide = mt.match_lines(V, D, np.full((2, 2), 4.0))               # a gate wide enough for both: ambiguous
-    assert 1 in set(wide.ambiguous.tolist()) or (1, 3) not in {(int(a), int(b)) for a, b in zip(wide.line,
-                                                                                                 wide.segment)}
+    assert 0 in set(wide.ambiguous.tolist()) and 0 not in set(wide.line.tolist())
 
 
 def _exact_scene(linepose, seed=0):
