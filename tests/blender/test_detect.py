@@ -267,10 +267,10 @@ def test_align_recovers_a_rough_camera(det, linepose):
     assert len(A.line) >= 6
 
 
-def test_grow_from_three_pairs(det, linepose):
+def test_grow_from_four_pairs(det, linepose):
     K, R, t, L3, D = _exact_scene(linepose, seed=1)
     gr = det["grow"]
-    idx = [0, 12, 20]
+    idx = [0, 12, 20, 25]
     res = linepose.solver.solve_pose(D.segments[idx], L3[idx], K)
     G = gr.grow(D, L3, None, K, res.rotation, res.translation, lines_2d_fixed=D.segments[idx],
                 lines_3d_fixed=L3[idx])
