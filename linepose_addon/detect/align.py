@@ -48,6 +48,7 @@ class AlignOptions:
     max_angle_deg: float = 3.0      #: largest angle between a candidate segment and the way to its vanishing point
     max_projected_angle_deg: float = 4.0  #: or between a candidate and the piece as projected (second try)
     good_support: float = 0.3       #: a translation explaining this share of the seen edges needs no second try
+    restarts: int = 2               #: searches again around the best translation while it explains less
     candidates_per_line: int = 25   #: candidates per model edge (longest and strongest first)
     radius_frac: float = 0.15       #: the translation is searched within this share of the distance per axis
     hypothesis_lines: int = 14      #: the seen model edges with the fewest candidates make the hypotheses
@@ -395,12 +396,16 @@ def align_pose(D: Detections, lines_3d: np.ndarray, V: VisibleLines, K: Intrinsi
     C = -R.T @ t
     R1, vp = rotation_from_vanishing_points(D, dirs, K, R, opts)
     radius = opts.radius_frac * float(np.median(np.linalg.norm(ends.reshape(-1, 3) - C, axis=1)))
-    best = None
-    for vanishing in (True, False):         # two ways of choosing the candidates; the better-supported wins
-        found = translation_search(D, ends, R1, -R1 @ C, K, radius, opts, vanishing)
-        if best is None or found[1] > best[1]:
-            best = found
+    best, start = None, -R1 @ C
+    for attempt in range(opts.restarts + 1):
+        for vanishing in (True, False):     # two ways of choosing the candidates; the better-supported wins
+            found = translation_search(D, ends, R1, start, K, radius, opts, vanishing)
+            if best is None or found[1] > best[1]:
+                best = found
+            if best[1] >= opts.good_support:
+                break
         if best[1] >= opts.good_support:
             break
+        start = best[0]                     # search again around the best so far: other candidates rank first
     t1, support, n, pieces, segs = best
     return AlignResult(R1, t1, vp, support, n, V.line[pieces], segs)

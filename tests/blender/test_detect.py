@@ -197,7 +197,7 @@ def test_visibility_behind_an_occluder(det, linepose):
     assert len(vis.visible_pieces(line, R, t, K, None)) == 1       # no depth test: the whole line
 
 
-def test_matching_picks_the_edge_not_its_parallels(det, linepose):
+def test_matching_picks_the_edge_not_its_parallels(det):
     vis, mt = det["visibility"], det["matching"]
     q1, q2 = np.array([[100.0, 100.0], [100.0, 300.0]]), np.array([[400.0, 120.0], [300.0, 300.0]])
     V = vis.VisibleLines(np.array([0, 1]), np.zeros(2), np.ones(2), q1, q2)
