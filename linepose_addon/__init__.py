@@ -23,10 +23,13 @@ MODULES = (
     "operators.camera_ops",
     "operators.io",
     "operators.texture",
+    "operators.detect",
     "overlay",
+    "overlay.detections",
     "operators.draw",
     "operators.ui_ops",
     "panels",
+    "panels_detect",
 )
 
 _registered = []  # (module, classes) in registration order

@@ -17,7 +17,7 @@ from __future__ import annotations
 from ..solver import SolverError
 from .camera import create_or_update_camera
 from .core.chain import COLLINEAR_ANGLE as COLLINEAR_ANGLE
-from .core.detection import detect_lines
+from .core.detection import detect_lines, detection_along, detection_at, line_from_detection
 from .core.lines import add_lines_3d_from_edit_mesh, remove_line_2d, remove_line_3d
 from .core.pairs import enabled_pairs, pair_lines, unpair
 from .core.pairs_io import export_pairs, import_pairs
@@ -53,10 +53,13 @@ __all__ = [
     "auto_pairs",
     "create_or_update_camera",
     "detect_lines",
+    "detection_along",
+    "detection_at",
     "enabled_pairs",
     "enabled_points",
     "export_pairs",
     "import_pairs",
+    "line_from_detection",
     "pair_lines",
     "point_values",
     "reject_suggestion",

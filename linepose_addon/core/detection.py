@@ -96,3 +96,63 @@ def detect_lines(photo, *, region=None, options: DetectOptions | None = None, st
     if store:
         store_detections(photo, D)
     return D
+
+
+def _segments(photo) -> tuple[np.ndarray, np.ndarray]:
+    n = len(photo.detections)
+    p1, p2 = np.empty(2 * n), np.empty(2 * n)
+    photo.detections.foreach_get("p1", p1)
+    photo.detections.foreach_get("p2", p2)
+    return p1.reshape(-1, 2), p2.reshape(-1, 2)
+
+
+def detection_at(photo, p, tol_px: float) -> int | None:
+    """Index of the strongest stored detection passing within ``tol_px`` of the photo pixel ``p``, or None."""
+    if not len(photo.detections):
+        return None
+    a, b = _segments(photo)
+    q = np.asarray(p, dtype=float).reshape(1, 2)
+    d = b - a
+    L2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
+    s = np.clip(np.einsum("ij,ij->i", q - a, d) / L2, 0.0, 1.0)
+    dist = np.hypot(*(a + s[:, None] * d - q).T)
+    near = np.nonzero(dist <= tol_px)[0]
+    return int(near[0]) if len(near) else None           # stored strongest first
+
+
+def detection_along(photo, p1, p2, tol_px: float, max_angle_deg: float = 5.0) -> int | None:
+    """Index of the strongest stored detection that the drawn segment p1-p2 follows (both drawn ends within
+    ``tol_px`` of its line, directions within ``max_angle_deg``, overlapping it), or None."""
+    if not len(photo.detections):
+        return None
+    a, b = _segments(photo)
+    seg = np.array([p1, p2], dtype=float)
+    v = seg[1] - seg[0]
+    lv = float(np.hypot(*v))
+    if lv < 1e-9:
+        return None
+    d = b - a
+    L = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+    u = d / L[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    off = np.maximum(np.abs(np.einsum("ij,ij->i", seg[0] - a, n)), np.abs(np.einsum("ij,ij->i", seg[1] - a, n)))
+    par = np.abs(u @ (v / lv)) >= np.cos(np.radians(max_angle_deg))
+    t1, t2 = np.einsum("ij,ij->i", seg[0] - a, u), np.einsum("ij,ij->i", seg[1] - a, u)
+    overlap = np.minimum(np.maximum(t1, t2), L) - np.maximum(np.minimum(t1, t2), 0.0)
+    ok = np.nonzero((off <= tol_px) & par & (overlap > 0.3 * np.minimum(L, lv)))[0]
+    return int(ok[0]) if len(ok) else None
+
+
+def line_from_detection(photo, index: int, p1=None, p2=None):
+    """Set a new 2D line on stored detection ``index``: its ends, or the drawn ends ``p1``, ``p2`` moved onto its
+    line (the drawn extent kept). Returns (p1, p2) photo pixels."""
+    if not 0 <= index < len(photo.detections):
+        raise LinePoseError(f"No detected line at index {index} ({len(photo.detections)} detected)")
+    det = photo.detections[index]
+    a, b = np.array(det.p1, dtype=float), np.array(det.p2, dtype=float)
+    if p1 is None or p2 is None:
+        return tuple(a), tuple(b)
+    u = (b - a) / max(float(np.hypot(*(b - a))), 1e-12)
+    q1 = a + ((np.asarray(p1, dtype=float) - a) @ u) * u
+    q2 = a + ((np.asarray(p2, dtype=float) - a) @ u) * u
+    return tuple(q1), tuple(q2)

@@ -24,7 +24,7 @@ from ..detect.lines3d import CandidateOptions, MeshEdges, candidate_lines
 from ..detect.visibility import depth_map, visible_pieces
 from ..properties import LinePoseError, new_uid, photo_intrinsics
 from ..texture.views import scene_triangles
-from .detection import detect_lines, stored_detections
+from .detection import detect_lines, store_detections, stored_detections
 from .pairs import enabled_pairs, pair_lines
 from .solving import solve_photo
 
@@ -179,9 +179,17 @@ def _known(photo, p1, p2, tol_px: float = 2.0) -> bool:
 
 
 def _detections(photo):
+    """(detections, fresh): the stored ones, or (fresh = True) new ones not stored yet (the caller stores them
+    once it succeeds, so a failed call changes nothing)."""
     if not len(photo.detections):
-        detect_lines(photo)
-    return stored_detections(photo)
+        return detect_lines(photo, store=False), True
+    return stored_detections(photo), False
+
+
+def _check_camera(photo, from_camera: bool) -> None:
+    solved = photo.solved and any(p.enabled for p in photo.pairs)
+    if photo.camera is None and (from_camera or not solved):
+        raise LinePoseError("No camera: solve the photo from a few pairs, or give it a camera placed by hand")
 
 
 def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | None = None,
@@ -193,15 +201,18 @@ def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | No
     """
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
+    _check_camera(photo, from_camera)
     K = photo_intrinsics(photo)
     model = load_model(scene, photo, objects)
-    D = _detections(photo)
+    D, fresh = _detections(photo)
     st = start_pose(photo, D, model, K, from_camera=from_camera)
     rd = _grow.suggest(D, model.lines, model.triangles, K, st.R, st.t, st.cov, options)
     if not len(rd.visible):
         raise LinePoseError("No model edge is in view of the camera")
     M = rd.matches
     W = _grow.lines_under(model.lines[M.line], D.p1[M.segment], D.p2[M.segment], st.R, st.t, K)
+    if fresh:
+        store_detections(photo, D)
     photo.suggestions.clear()
     for k in range(len(M)):
         s = int(M.segment[k])
@@ -275,9 +286,10 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
     pair. LinePoseError / SolverError (nothing changed) as :func:`suggest_pairs` and ``solve_photo``."""
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
+    _check_camera(photo, from_camera)
     K = photo_intrinsics(photo)
     model = load_model(scene, photo, objects)
-    D = _detections(photo)
+    D, fresh = _detections(photo)
     st = start_pose(photo, D, model, K, from_camera=from_camera)
     opts = options or _grow.GrowOptions(rounds=rounds)
     if opts.rounds != rounds:
@@ -302,6 +314,8 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
             while len(coll) > n:
                 coll.remove(len(coll) - 1)
         raise
+    if fresh:
+        store_detections(photo, D)
     photo.suggestions.clear()
     secs = list(G.seconds)
     if secs:

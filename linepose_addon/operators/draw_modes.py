@@ -303,6 +303,8 @@ class NewLine(_LineDrag):
 
     def release(self, tool, scene, photo, size, region):
         if self.uid is None:
+            if self.clicked is None and _line_from_detection(tool, photo, size, region, self.press):
+                return                        # a click on a detected edge: it becomes a 2D line
             select_line(photo, self.clicked)
             return
         line = line_by_uid(photo, self.uid)
@@ -311,12 +313,45 @@ class NewLine(_LineDrag):
         if hit.distance(a, b) < hit.MIN_DRAG_PX:
             delete_line(photo, line.uid)      # too short to be meant: a click that slipped
             return
+        if _follow_detection(tool, photo, size, region, line):
+            return                            # drawn along a detected edge: the line takes its position
         self._finish_line(tool, scene, photo, line, "LinePose: draw line")
 
     def cancel(self, scene, photo):
         if self.uid is not None:
             delete_line(photo, self.uid)
         self._solve_again(scene, photo, self.uid if self.uid is not None else self.clicked)
+
+
+def _photo_px(region, size, px: float) -> float:
+    """``px`` region pixels in photo pixels at the editor's zoom."""
+    a = region_to_image(region, size, 0.0, 0.0)
+    b = region_to_image(region, size, px, 0.0)
+    return abs(b[0] - a[0])
+
+
+def _line_from_detection(tool, photo, size, region, at) -> bool:
+    """A click near a detected edge (Detect Lines) adds it as a new 2D line; False if none is near."""
+    k = headless.detection_at(photo, region_to_image(region, size, *at), _photo_px(region, size, hit.LINE_HIT_PX))
+    if k is None:
+        return False
+    p1, p2 = headless.line_from_detection(photo, k)
+    line = new_line(photo, p1)
+    line.p2 = p2
+    state.say(f"line {line.uid} from detected edge {k + 1}")
+    tool.changed(photo, "LinePose: line from detected edge")
+    return True
+
+
+def _follow_detection(tool, photo, size, region, line) -> bool:
+    """A line drawn along a detected edge is moved onto it (the drawn extent kept); False if none is near."""
+    k = headless.detection_along(photo, tuple(line.p1), tuple(line.p2), _photo_px(region, size, 2 * hit.LINE_HIT_PX))
+    if k is None:
+        return False
+    line.p1, line.p2 = headless.line_from_detection(photo, k, tuple(line.p1), tuple(line.p2))
+    state.say(f"line {line.uid} on detected edge {k + 1}")
+    tool.changed(photo, "LinePose: draw line")
+    return True
 
 
 class MoveEnd(_LineDrag):

@@ -1,0 +1,207 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Detect Lines, Suggest Pairs and the review of suggestions (accept all / one, reject one), and Auto Pairs.
+
+Every operator is one undo step; bad input is a report in the status bar and changes nothing (the headless
+functions check first).
+"""
+
+import bpy
+from bpy.props import BoolProperty, FloatVectorProperty, IntProperty
+
+from .. import headless
+from ..core.detection import options_from_settings
+from ..core.suggestion import model_objects
+from ..properties import LinePoseError, new_uid
+from . import USER_ERRORS, poll_photo, report_error
+
+
+def _has_camera(photo) -> bool:
+    return bool(photo.solved and any(p.enabled for p in photo.pairs)) or photo.camera is not None
+
+
+_NO_CAMERA = "No camera: solve the photo from a few pairs, or give it a camera placed by hand"
+
+
+class LINEPOSE_OT_detect_lines(bpy.types.Operator):
+    """Find the straight edges of the active photo (or of a region of it); they show as a dim overlay"""
+
+    bl_idname = "linepose.detect_lines"
+    bl_label = "Detect Lines"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    region: FloatVectorProperty(name="Region", size=4, default=(0.0, 0.0, 0.0, 0.0),
+                                description="x0, y0, x1, y1 in photo pixels (all zero: the whole photo)")
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        region = tuple(self.region) if any(self.region) else None
+        wm = context.window_manager
+        wm.progress_begin(0, 1)
+        try:
+            D = headless.detect_lines(photo, region=region, options=options_from_settings(
+                context.scene.linepose.detect))
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        finally:
+            wm.progress_end()
+        self.report({'INFO'}, f"Detected {len(D)} straight edges in {D.seconds:.2f} s")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_clear_detections(bpy.types.Operator):
+    """Remove the active photo's detected edges and suggestions"""
+
+    bl_idname = "linepose.clear_detections"
+    bl_label = "Clear Detections"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, need_image=False, require=(
+            lambda p: len(p.detections) or len(p.suggestions), "Nothing detected")) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        photo.detections.clear()
+        photo.suggestions.clear()
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_suggest_pairs(bpy.types.Operator):
+    """Project the model edges the photo's camera sees and suggest the detected edges that match them"""
+
+    bl_idname = "linepose.suggest_pairs"
+    bl_label = "Suggest Pairs"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    from_camera: BoolProperty(name="From Camera", default=False,
+                              description="Start from the photo's camera object (placed by hand), not the last "
+                                          "solve")
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, require=(_has_camera, _NO_CAMERA)) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            idx = headless.suggest_pairs(context.scene, photo, from_camera=self.from_camera)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        self.report({'INFO'}, f"{len(idx)} suggested pairs: accept them all, or one by one")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_accept_suggestions(bpy.types.Operator):
+    """Turn suggestions into pairs (index −1: all of them)"""
+
+    bl_idname = "linepose.accept_suggestions"
+    bl_label = "Accept"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    index: IntProperty(name="Index", default=-1, description="The suggestion to accept (−1: all)")
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, need_image=False, require=(
+            lambda p: len(p.suggestions) > 0, "No suggestions: Suggest Pairs first")) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            made = headless.accept_suggestions(photo, None if self.index < 0 else [self.index])
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        self.report({'INFO'}, f"{len(made)} pairs added")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_reject_suggestion(bpy.types.Operator):
+    """Drop a suggestion; it is not suggested again"""
+
+    bl_idname = "linepose.reject_suggestion"
+    bl_label = "Reject"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    index: IntProperty(name="Index", default=-1, description="The suggestion to reject (−1: the active one)")
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, need_image=False, require=(
+            lambda p: len(p.suggestions) > 0, "No suggestions")) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            headless.reject_suggestion(photo, photo.active_suggestion_index if self.index < 0 else self.index)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_auto_pairs(bpy.types.Operator):
+    """Suggest, accept and solve in rounds until nothing new is found (robust solves drop wrong matches)"""
+
+    bl_idname = "linepose.auto_pairs"
+    bl_label = "Auto Pairs"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    rounds: IntProperty(name="Rounds", default=3, min=1, max=10)
+    from_camera: BoolProperty(name="From Camera", default=False,
+                              description="Start from the photo's camera object (placed by hand)")
+    update_camera: BoolProperty(name="Update Camera", default=True)
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, require=(_has_camera, _NO_CAMERA)) is not None
+
+    def execute(self, context):
+        scene = context.scene
+        photo = headless.active_photo(context)
+        try:
+            model_objects(scene, photo)
+            out = headless.auto_pairs(scene, photo, rounds=self.rounds, from_camera=self.from_camera)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        if self.update_camera:
+            headless.create_or_update_camera(scene, photo)
+        r = out.result
+        self.report({'INFO'}, f"{out.added} pairs added in {out.rounds} rounds; solved: RMS {r.rms_px:.3f} px, "
+                              f"{photo.n_inliers} inliers")
+        return {'FINISHED'}
+
+
+class LINEPOSE_OT_detection_to_line(bpy.types.Operator):
+    """Turn a detected edge into a 2D line"""
+
+    bl_idname = "linepose.detection_to_line"
+    bl_label = "Detection to Line"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    index: IntProperty(name="Index", default=0)
+
+    @classmethod
+    def poll(cls, context):
+        return poll_photo(cls, context, need_image=False, require=(
+            lambda p: len(p.detections) > 0, "No detected edges: Detect Lines first")) is not None
+
+    def execute(self, context):
+        photo = headless.active_photo(context)
+        try:
+            p1, p2 = headless.line_from_detection(photo, self.index)
+        except LinePoseError as exc:
+            return report_error(self, exc)
+        line = photo.lines_2d.add()
+        line.uid = new_uid(photo.lines_2d)
+        line.p1, line.p2 = p1, p2
+        photo.active_line_2d_index = len(photo.lines_2d) - 1
+        return {'FINISHED'}
+
+
+CLASSES = (LINEPOSE_OT_detect_lines, LINEPOSE_OT_clear_detections, LINEPOSE_OT_suggest_pairs,
+           LINEPOSE_OT_accept_suggestions, LINEPOSE_OT_reject_suggestion, LINEPOSE_OT_auto_pairs,
+           LINEPOSE_OT_detection_to_line)

@@ -1,0 +1,65 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Image Editor overlay of Detect Lines and Suggest Pairs (POST_PIXEL), drawn over the line tool's overlay:
+
+- the detected edges, thin and dim (cyan);
+- the suggestions, thick orange, each with its number and match score; the active one white-rimmed.
+
+Drawn only when the editor shows the active photo's image; registered by this module's own hooks.
+"""
+
+import bpy
+
+from ..properties import active_photo
+from . import common
+from .image_overlay import draw_segments, text
+
+DETECTION = (0.35, 0.85, 1.0)
+SUGGESTION = (1.0, 0.55, 0.1)
+_handles = []
+
+
+def _draw(context):
+    space, region = context.space_data, context.region
+    photo = active_photo(context)
+    if photo is None or photo.image is None or space is None or space.image != photo.image:
+        return
+    if not len(photo.detections) and not len(photo.suggestions):
+        return
+    size = photo.image.size[:]
+    if size[0] <= 0 or size[1] <= 0:
+        return
+    ui = context.preferences.view.ui_scale
+    to_reg = common.image_to_region
+    import gpu
+
+    gpu.state.blend_set('ALPHA')
+    dets = [(to_reg(region, size, *d.p1), to_reg(region, size, *d.p2)) for d in photo.detections]
+    draw_segments(dets, DETECTION, 1.0 * ui, alpha=0.45)
+    sug = [(to_reg(region, size, *s.p1), to_reg(region, size, *s.p2)) for s in photo.suggestions]
+    if sug:
+        draw_segments(sug, (0, 0, 0), 6.0 * ui, alpha=0.6)
+        active = photo.active_suggestion_index
+        if 0 <= active < len(sug):
+            draw_segments([sug[active]], (1, 1, 1), 7.0 * ui, alpha=0.9)
+        draw_segments(sug, SUGGESTION, 3.5 * ui, alpha=0.95)
+        for i, ((a, b), s) in enumerate(zip(sug, photo.suggestions)):
+            text(0.5 * (a[0] + b[0]) + 6 * ui, 0.5 * (a[1] + b[1]) + 4 * ui, f"S{i + 1} {s.score:.0f}",
+                 SUGGESTION, int(11 * ui))
+    gpu.state.blend_set('NONE')
+
+
+def draw_detections_overlay():
+    try:
+        _draw(bpy.context)
+    except ReferenceError:          # data freed during a file load / undo: the next draw is fine
+        pass
+
+
+def register():
+    _handles.append(bpy.types.SpaceImageEditor.draw_handler_add(draw_detections_overlay, (), 'WINDOW',
+                                                                'POST_PIXEL'))
+
+
+def unregister():
+    while _handles:
+        bpy.types.SpaceImageEditor.draw_handler_remove(_handles.pop(), 'WINDOW')
