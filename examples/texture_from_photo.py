@@ -15,7 +15,10 @@ With the ``bpy`` wheel (Python 3.11)::
 Without ``--photo``/``--pairs`` it runs on the shipped sample (examples/sample/, both photos). Each photo is
 solved from its pairs (the pairs file's intrinsics are used when present), gets its camera, and all photos are
 baked together into the object's existing UV map (``--uv-map``, or Smart UV Project with ``--smart-uv`` when
-it has none); the object's world transform is honoured. The saved .blend holds the photos, their cameras and
+it has none); the object's world transform is honoured. ``--auto-pairs`` adds the pairs that the photo's
+detected edges suggest (from its pairs, or from ``--initial-camera NAME``, one per photo, for a photo without
+pairs); ``--export-pairs OUT.json`` (one per photo) writes the pairs each final solve used (see
+examples/auto_pairs_options.py). The saved .blend holds the photos, their cameras and
 the object showing the baked texture (``--keep-projection``: the live projection material instead).
 
 The add-on is installed exactly as examples/solve_camera.py does it (examples/addon_session.py's
@@ -43,6 +46,9 @@ _spec = importlib.util.spec_from_file_location("addon_session", os.path.join(HER
 addon_session = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(addon_session)
 in_blender = addon_session.in_blender
+_spec = importlib.util.spec_from_file_location("auto_pairs_options", os.path.join(HERE, "auto_pairs_options.py"))
+auto_pairs_options = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(auto_pairs_options)
 
 
 def _args(argv):
@@ -71,6 +77,7 @@ def _args(argv):
                    help="leave the live projection material on the object instead of the baked texture")
     p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
     p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
+    auto_pairs_options.add_arguments(p, per_photo=True)
 
     def error(message):  # argparse's own errors: also one line and exit 2
         fail(message)
@@ -80,8 +87,11 @@ def _args(argv):
     if not a.photo and not a.pairs:
         a.photo = [os.path.join(SAMPLE, "photo.jpg"), os.path.join(SAMPLE, "photo2.jpg")]
         a.pairs = [os.path.join(SAMPLE, "photo_pairs.json"), os.path.join(SAMPLE, "photo2_pairs.json")]
-    if len(a.photo) != len(a.pairs):
-        p.error(f"give one --pairs per --photo (got {len(a.photo)} photos, {len(a.pairs)} pairs files)")
+    auto_pairs_options.check(a, fail, len(a.photo))
+    cameras_for_all = a.auto_pairs and len(a.initial_camera) == len(a.photo)
+    if len(a.photo) != len(a.pairs) and not (cameras_for_all and not a.pairs):
+        p.error(f"give one --pairs per --photo (got {len(a.photo)} photos, {len(a.pairs)} pairs files), or "
+                "--auto-pairs with one --initial-camera per photo")
     try:
         a.fill = tuple(float(v) for v in a.fill.split(",")) + (1.0,)
         assert len(a.fill) == 4
@@ -120,6 +130,28 @@ def main(argv):
         session.close()
 
 
+def _solve_photo(a, i, bpy, headless, scene, photo_path):
+    """Add photo ``i``, read its pairs, solve it (with --auto-pairs: add the suggested pairs), give it its
+    camera, export its pairs (--export-pairs). Returns (photo, PoseResult)."""
+    def log(msg):
+        print(msg, flush=True)
+
+    cam = auto_pairs_options.initial_camera(bpy, a.initial_camera[i] if i < len(a.initial_camera) else None)
+    photo = headless.add_photo(scene, os.path.abspath(photo_path))
+    if i < len(a.pairs):
+        headless.import_pairs(scene, photo, os.path.abspath(a.pairs[i]))
+    elif cam is not None and photo.exif_focal_mm <= 0 and photo.exif_focal_35mm <= 0:
+        auto_pairs_options.focal_from_camera(photo, cam)
+    if a.auto_pairs:
+        res = auto_pairs_options.run(headless, scene, photo, cam, a.model or [a.object], log).result
+    else:
+        res = headless.solve_photo(scene, photo)
+    headless.create_or_update_camera(scene, photo)
+    if i < len(a.export_pairs):
+        auto_pairs_options.export(headless, photo, a.export_pairs[i], log)
+    return photo, res
+
+
 def run(a, addon):
     import bpy
 
@@ -143,11 +175,8 @@ def run(a, addon):
     t0 = time.perf_counter()
     views = []
     try:
-        for photo_path, pairs_path in zip(a.photo, a.pairs):
-            photo = headless.add_photo(scene, os.path.abspath(photo_path))
-            headless.import_pairs(scene, photo, os.path.abspath(pairs_path))
-            res = headless.solve_photo(scene, photo)
-            headless.create_or_update_camera(scene, photo)
+        for i, photo_path in enumerate(a.photo):
+            photo, res = _solve_photo(a, i, bpy, headless, scene, photo_path)
             n_in = int(res.inliers.sum())
             print(f"{photo.name}: solved from {len(res.inliers)} pairs, RMS {res.rms_px:.3f} px, "
                   f"{n_in} inliers, camera '{photo.camera.name}' at "
@@ -163,7 +192,7 @@ def run(a, addon):
             projection.project_photos(scene, obj, views, fill_color=a.fill)
         else:
             bake.textured_material(obj, result.image, result.uv_map)
-    except user_errors as exc:
+    except (*user_errors, ValueError) as exc:
         fail(str(exc))
     print(f"baked {len(views)} photo(s) into '{obj.name}' ({result.uv_map}, {a.bake_size}x{a.bake_size}): "
           f"{100 * result.coverage:.1f} % of the texels covered, bake {result.seconds:.1f} s, "
