@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Sidebar panel "Detect & Suggest" (Image Editor and 3D Viewport, LinePose tab): Detect Lines, the candidate
-model edges, Suggest Pairs / Auto Pairs and the list of suggestions with Accept / Reject per row."""
+"""Sidebar panel "Detect & Suggest" (Image Editor and 3D Viewport, LinePose tab, inside Pairs): Detect Lines,
+the candidate model edges, Suggest Pairs / Auto Pairs and the list of suggestions with Accept / Reject per row."""
 
 import bpy
 
@@ -23,7 +23,6 @@ class _DetectPanel:
     bl_region_type = 'UI'
     bl_category = "LinePose"
     bl_label = "Detect & Suggest"
-    bl_options = {'DEFAULT_CLOSED'}
 
     @classmethod
     def poll(cls, context):
@@ -72,11 +71,13 @@ class _DetectPanel:
 class LINEPOSE_PT_image_detect(_DetectPanel, bpy.types.Panel):
     bl_idname = "LINEPOSE_PT_image_detect"
     bl_space_type = 'IMAGE_EDITOR'
+    bl_parent_id = "LINEPOSE_PT_image_pairs"
 
 
 class LINEPOSE_PT_view3d_detect(_DetectPanel, bpy.types.Panel):
     bl_idname = "LINEPOSE_PT_view3d_detect"
     bl_space_type = 'VIEW_3D'
+    bl_parent_id = "LINEPOSE_PT_view3d_pairs"
 
 
 CLASSES = (LINEPOSE_UL_suggestions, LINEPOSE_PT_image_detect, LINEPOSE_PT_view3d_detect)
