@@ -192,6 +192,17 @@ def _check_camera(photo, from_camera: bool) -> None:
         raise LinePoseError("No camera: solve the photo from a few pairs, or give it a camera placed by hand")
 
 
+def _prepare(scene, photo, objects, from_camera: bool):
+    """(K, model, detections, fresh, start) of a suggestion run; LinePoseError before anything is changed."""
+    if photo is None:
+        raise LinePoseError("No photo: add a photo first")
+    _check_camera(photo, from_camera)
+    K = photo_intrinsics(photo)
+    model = load_model(scene, photo, objects)
+    D, fresh = _detections(photo)
+    return K, model, D, fresh, start_pose(photo, D, model, K, from_camera=from_camera)
+
+
 def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | None = None,
                   from_camera: bool = False) -> list[int]:
     """Suggest pairs for the photo from its camera (see the module docstring); replaces ``photo.suggestions``
@@ -199,13 +210,7 @@ def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | No
 
     LinePoseError (nothing changed) without a camera, without a model, or when no model edge is in view.
     """
-    if photo is None:
-        raise LinePoseError("No photo: add a photo first")
-    _check_camera(photo, from_camera)
-    K = photo_intrinsics(photo)
-    model = load_model(scene, photo, objects)
-    D, fresh = _detections(photo)
-    st = start_pose(photo, D, model, K, from_camera=from_camera)
+    K, model, D, fresh, st = _prepare(scene, photo, objects, from_camera)
     rd = _grow.suggest(D, model.lines, model.triangles, K, st.R, st.t, st.cov, options)
     if not len(rd.visible):
         raise LinePoseError("No model edge is in view of the camera")
@@ -284,13 +289,7 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
     """Suggest, accept and solve in rounds (robust solves drop wrong matches) until nothing new is found or
     ``rounds`` ran, then add the final solve's inlier matches as pairs and solve the photo with every enabled
     pair. LinePoseError / SolverError (nothing changed) as :func:`suggest_pairs` and ``solve_photo``."""
-    if photo is None:
-        raise LinePoseError("No photo: add a photo first")
-    _check_camera(photo, from_camera)
-    K = photo_intrinsics(photo)
-    model = load_model(scene, photo, objects)
-    D, fresh = _detections(photo)
-    st = start_pose(photo, D, model, K, from_camera=from_camera)
+    K, model, D, fresh, st = _prepare(scene, photo, objects, from_camera)
     opts = options or _grow.GrowOptions(rounds=rounds)
     if opts.rounds != rounds:
         opts = _grow.GrowOptions(**{**opts.__dict__, "rounds": rounds})
