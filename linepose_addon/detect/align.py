@@ -249,13 +249,20 @@ def _candidates(D: Detections, ends: np.ndarray, R, t, K: Intrinsics, opts: Alig
 
 def _grid_hits(C: _Candidates, starts: np.ndarray, T: np.ndarray, tol: float) -> np.ndarray:
     """(pieces with candidates, H) bool: whether each translation T (H, 3) puts one of the piece's candidates
-    within ``tol`` px of it at both ends (the linear residuals ``c + g · t``)."""
+    within ``tol`` px of it at both ends (the linear residuals ``c + g · t``, in single precision: the
+    tolerance is a pixel or more)."""
     out = np.zeros((len(starts), len(T)), dtype=bool)
-    gp = C.g.reshape(-1, 3)
-    for k in range(0, len(T), 512):
-        r = C.c.reshape(-1, 1) + gp @ T[k:k + 512].T                   # (2M, h)
-        ok = np.abs(r).reshape(len(C.piece), 2, -1).max(axis=1) <= tol  # (M, h)
-        out[:, k:k + 512] = np.maximum.reduceat(ok, starts, axis=0)
+    g1, g2 = C.g[:, 0].astype(np.float32), C.g[:, 1].astype(np.float32)
+    c1, c2 = C.c[:, 0:1].astype(np.float32), C.c[:, 1:2].astype(np.float32)
+    for k in range(0, len(T), 2048):
+        Tk = T[k:k + 2048].T.astype(np.float32)
+        r1 = g1 @ Tk
+        r1 += c1
+        ok = np.abs(r1, out=r1) <= tol
+        r2 = g2 @ Tk
+        r2 += c2
+        ok &= np.abs(r2, out=r2) <= tol
+        out[:, k:k + 2048] = np.logical_or.reduceat(ok, starts, axis=0)
     return out
 
 
@@ -397,7 +404,7 @@ def align_pose(D: Detections, lines_3d: np.ndarray, V: VisibleLines, K: Intrinsi
     R1, vp = rotation_from_vanishing_points(D, dirs, K, R, opts)
     radius = opts.radius_frac * float(np.median(np.linalg.norm(ends.reshape(-1, 3) - C, axis=1)))
     best, start = None, -R1 @ C
-    for attempt in range(opts.restarts + 1):
+    for _attempt in range(opts.restarts + 1):
         for vanishing in (True, False):     # two ways of choosing the candidates; the better-supported wins
             found = translation_search(D, ends, R1, start, K, radius, opts, vanishing)
             if best is None or found[1] > best[1]:
