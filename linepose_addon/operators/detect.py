@@ -15,6 +15,15 @@ from ..properties import LinePoseError, new_uid
 from . import USER_ERRORS, poll_photo, report_error
 
 
+def _redraw(context) -> None:
+    """The photo overlay shows detections and suggestions: redraw the Image Editors (a sidebar button redraws
+    only its own region)."""
+    screen = getattr(context, "screen", None)
+    for area in (screen.areas if screen is not None else ()):
+        if area.type in {'IMAGE_EDITOR', 'VIEW_3D'}:
+            area.tag_redraw()
+
+
 def _has_camera(photo) -> bool:
     return bool(photo.solved and any(p.enabled for p in photo.pairs)) or photo.camera is not None
 
@@ -49,6 +58,7 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
         finally:
             wm.progress_end()
         self.report({'INFO'}, f"Detected {len(D)} straight edges in {D.seconds:.2f} s")
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -68,6 +78,7 @@ class LINEPOSE_OT_clear_detections(bpy.types.Operator):
         photo = headless.active_photo(context)
         photo.detections.clear()
         photo.suggestions.clear()
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -93,6 +104,7 @@ class LINEPOSE_OT_suggest_pairs(bpy.types.Operator):
         except USER_ERRORS as exc:
             return report_error(self, exc)
         self.report({'INFO'}, f"{len(idx)} suggested pairs: accept them all, or one by one")
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -117,6 +129,7 @@ class LINEPOSE_OT_accept_suggestions(bpy.types.Operator):
         except USER_ERRORS as exc:
             return report_error(self, exc)
         self.report({'INFO'}, f"{len(made)} pairs added")
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -140,6 +153,7 @@ class LINEPOSE_OT_reject_suggestion(bpy.types.Operator):
             headless.reject_suggestion(photo, photo.active_suggestion_index if self.index < 0 else self.index)
         except USER_ERRORS as exc:
             return report_error(self, exc)
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -172,6 +186,7 @@ class LINEPOSE_OT_auto_pairs(bpy.types.Operator):
         r = out.result
         self.report({'INFO'}, f"{out.added} pairs added in {out.rounds} rounds; solved: RMS {r.rms_px:.3f} px, "
                               f"{photo.n_inliers} inliers")
+        _redraw(context)
         return {'FINISHED'}
 
 
@@ -199,6 +214,7 @@ class LINEPOSE_OT_detection_to_line(bpy.types.Operator):
         line.uid = new_uid(photo.lines_2d)
         line.p1, line.p2 = p1, p2
         photo.active_line_2d_index = len(photo.lines_2d) - 1
+        _redraw(context)
         return {'FINISHED'}
 
 

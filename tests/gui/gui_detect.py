@@ -44,11 +44,21 @@ def img_area():
 
 
 def op(name, **kw):
-    """Run a LinePose operator as its sidebar button would (Image Editor context); returns its result."""
+    """Run a LinePose operator as its sidebar button would (Image Editor context, then the undo step the window
+    manager pushes after a button's operator); returns its result."""
     with guilib.override(img_area()):
         res = getattr(bpy.ops.linepose, name)(**kw)
+        bpy.ops.ed.undo_push(message=f"LinePose: {name}")
     log(f"{name} {res}")
     return res
+
+
+def step_sidebar_tab():
+    """The sidebar's LinePose tab: Ctrl+wheel over the sidebar steps through its tabs (the last one is ours)."""
+    ui = guilib.region(img_area(), 'UI')
+    x, y = gui.to_screen(ui, ui.width * 0.5, ui.height * 0.5)
+    gui._x("mousemove", int(x), int(y), "keydown", "ctrl", "click", "5", "click", "5", "click", "5", "click", "5",
+           "click", "5", "keyup", "ctrl")
 
 
 def to_screen(p):
@@ -173,6 +183,9 @@ def step_click_detection():
     p = photo()
     reg = guilib.region(img_area())
     ui = guilib.region(img_area(), 'UI')
+    left, top = gui.to_screen(reg, 0, reg.height)
+    right = gui.to_screen(ui, 0, 0)[0] if ui.width > 1 else gui.to_screen(reg, reg.width, 0)[0]
+    bottom = gui.to_screen(reg, 0, 0)[1]
     used = [(np.array(ln.p1), np.array(ln.p2)) for ln in p.lines_2d]
     for d in p.detections:
         a, b = np.array(d.p1), np.array(d.p2)
@@ -182,7 +195,7 @@ def step_click_detection():
         if any(np.hypot(*(m - 0.5 * (u + v))) < 20 for u, v in used):
             continue
         x, y = to_screen(m)
-        if reg.x + 30 < x < ui.x - 30 and 60 < y < bpy.context.window.height - 60:
+        if left + 30 < x < right - 30 and top + 30 < y < bottom - 30:
             RESULT["n_lines_before_click"] = len(p.lines_2d)
             RESULT["clicked"] = m.tolist()
             gui.click(int(x), int(y))
@@ -207,7 +220,7 @@ def finish():
         gui.quit()
 
 
-STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5)]
+STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5), (step_sidebar_tab, 1.5)]
 for _k in range(len(HAND)):
     STEPS.append((drag(_k), 1.6))
 STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 1.5), (step_suggest, 1.5),
