@@ -31,6 +31,22 @@ def _has_camera(photo) -> bool:
 _NO_CAMERA = "No camera: solve the photo from a few pairs, or give it a camera placed by hand"
 
 
+def _view_region(context, photo):
+    """(x0, y0, x1, y1) photo pixels the Image Editor showing the photo has in view, or None."""
+    from ..overlay.common import region_to_image
+
+    areas = [context.area] if context.area is not None else []
+    areas += list(getattr(context.screen, "areas", ()))
+    for area in areas:
+        if area.type == 'IMAGE_EDITOR' and area.spaces.active.image == photo.image:
+            reg = next(r for r in area.regions if r.type == 'WINDOW')
+            size = photo.image.size[:]
+            a = region_to_image(reg, size, 0, 0)
+            b = region_to_image(reg, size, reg.width, reg.height)
+            return min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1])
+    return None
+
+
 class LINEPOSE_OT_detect_lines(bpy.types.Operator):
     """Find the straight edges of the active photo (or of a region of it); they show as a dim overlay"""
 
@@ -40,6 +56,8 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
 
     region: FloatVectorProperty(name="Region", size=4, default=(0.0, 0.0, 0.0, 0.0),
                                 description="x0, y0, x1, y1 in photo pixels (all zero: the whole photo)")
+    in_view: BoolProperty(name="In View", default=False,
+                          description="Only the part of the photo the Image Editor shows (zoom in on a region first)")
 
     @classmethod
     def poll(cls, context):
@@ -48,6 +66,8 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
     def execute(self, context):
         photo = headless.active_photo(context)
         region = tuple(self.region) if any(self.region) else None
+        if self.in_view:
+            region = _view_region(context, photo)
         wm = context.window_manager
         wm.progress_begin(0, 1)
         try:
