@@ -11,7 +11,7 @@ import shutil
 from test_gui_workflow import ART, _in_project, _run_gui, gui_inputs, pytestmark  # noqa: F401 (fixture, skip mark)
 
 
-def test_detect_and_suggest_in_real_window(gui_inputs):
+def test_detect_and_suggest_in_real_window(gui_inputs):  # noqa: F811 (the imported fixture)
     zip_path, _obj = gui_inputs
     out_dir = os.path.join(ART, "detect")
     shutil.rmtree(out_dir, ignore_errors=True)
