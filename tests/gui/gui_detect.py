@@ -54,11 +54,11 @@ def op(name, **kw):
 
 
 def step_sidebar_tab():
-    """The sidebar's LinePose tab: Ctrl+wheel over the sidebar steps through its tabs (the last one is ours)."""
+    """A click on the sidebar's LinePose tab (the last of the vertical tabs at its right edge: Tool, Image, View,
+    Scopes, LinePose in Blender 4.3's Image Editor)."""
     ui = guilib.region(img_area(), 'UI')
-    x, y = gui.to_screen(ui, ui.width * 0.5, ui.height * 0.5)
-    gui._x("mousemove", int(x), int(y), "keydown", "ctrl", "click", "5", "click", "5", "click", "5", "click", "5",
-           "click", "5", "keyup", "ctrl")
+    x, top = gui.to_screen(ui, ui.width, ui.height)
+    gui.click(int(x) - 11, int(top) + 244)
 
 
 def to_screen(p):
@@ -137,13 +137,15 @@ def step_detect():
     op("detect_lines")
     RESULT["detections"] = len(photo().detections)
     RESULT["detect_seconds"] = photo().detect_seconds
-    shot("detected")
 
 
 def step_suggest():
     op("suggest_pairs")
     RESULT["suggestions"] = len(photo().suggestions)
-    shot("suggested")
+
+
+def later_shot(name):
+    return lambda: shot(name)
 
 
 def step_reject():
@@ -158,7 +160,6 @@ def step_accept():
 
 def step_solve_after():
     step_solve()
-    shot("accepted_solved")
 
 
 def step_undo():
@@ -208,7 +209,6 @@ def step_after_click():
     RESULT["n_lines_after_click"] = len(p.lines_2d)
     last = p.lines_2d[-1]
     RESULT["clicked_line"] = [list(last.p1), list(last.p2)]
-    shot("clicked_detection")
 
 
 def finish():
@@ -223,7 +223,9 @@ def finish():
 STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5), (step_sidebar_tab, 1.5)]
 for _k in range(len(HAND)):
     STEPS.append((drag(_k), 1.6))
-STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 1.5), (step_suggest, 1.5),
-          (step_reject, 0.5), (step_accept, 0.5), (step_solve_after, 1.5), (step_undo, 1.0), (step_redo, 1.0),
-          (step_click_detection, 1.5), (step_after_click, 1.0), (finish, 0.1)]
+STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 1.5), (later_shot("detected"), 0.5),
+          (step_suggest, 1.5), (later_shot("suggested"), 0.5), (step_reject, 0.5), (step_accept, 0.5),
+          (step_solve_after, 1.5), (later_shot("accepted_solved"), 0.5), (step_undo, 1.0), (step_redo, 1.0),
+          (step_click_detection, 1.5), (step_after_click, 1.0), (later_shot("clicked_detection"), 0.5),
+          (finish, 0.1)]
 gui.later(lambda: guilib.run_steps(STEPS, RESULT["errors"], finish), 2.0)
