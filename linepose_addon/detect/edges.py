@@ -68,18 +68,29 @@ def _kernels(sigma: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _correlate(a: np.ndarray, w: np.ndarray, axis: int) -> np.ndarray:
     """1D correlation of ``a`` (H, W, C) with the odd-length kernel ``w`` along ``axis`` (0 or 1), borders
-    repeated: ``out[i] = Σ_k w[k] · a[i + k − r]``."""
+    repeated: ``out[i] = Σ_k w[k] · a[i + k − r]`` (symmetric and antisymmetric kernels fold their taps)."""
     r = len(w) // 2
     pad = [(0, 0)] * a.ndim
     pad[axis] = (r, r)
     p = np.pad(a, pad, mode="edge")
     n = a.shape[axis]
-    out = np.zeros_like(a)
-    for k, wk in enumerate(w):
-        if wk != 0.0:
-            sl = [slice(None)] * a.ndim
-            sl[axis] = slice(k, k + n)
-            out += wk * p[tuple(sl)]
+
+    def tap(k):
+        sl = [slice(None)] * a.ndim
+        sl[axis] = slice(k, k + n)
+        return p[tuple(sl)]
+
+    out = np.multiply(tap(r), w[r]) if w[r] != 0.0 else np.zeros_like(a)
+    tmp = np.empty_like(out)
+    sym = np.allclose(w, w[::-1])
+    for k in range(r):
+        wk = w[k]
+        if wk == 0.0:
+            continue
+        # w[2r - k] = ±w[k]: one multiply for the pair of taps
+        np.add(tap(k), tap(2 * r - k), out=tmp) if sym else np.subtract(tap(k), tap(2 * r - k), out=tmp)
+        tmp *= wk
+        out += tmp
     return out
 
 
