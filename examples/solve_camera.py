@@ -130,6 +130,7 @@ class AddonSession:
     def __init__(self, zip_path=None, from_repo=False):
         self.module = None
         self.repo_dir = None
+        self.registered = None  # the add-on module this session registered by hand (close() unregisters it)
         self.how = ""
         if not from_repo:
             try:
@@ -179,9 +180,16 @@ class AddonSession:
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
         mod.register()
-        self.module, self.how = mod, f"registered from the source tree {ROOT}"
+        self.module = self.registered = mod
+        self.how = f"registered from the source tree {ROOT}"
 
     def close(self):
+        """Undo what the session did. An add-on registered by hand is unregistered: the bpy wheels of Blender
+        4.2 and 4.5 crash at exit (SIGSEGV) while Python classes or draw handlers are still registered (an
+        extension enabled through the preferences is disabled by Blender itself before it shuts down)."""
+        if self.registered is not None:
+            self.registered.unregister()
+            self.registered = None
         if self.repo_dir is None:
             return
         import bpy

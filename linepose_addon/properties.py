@@ -27,6 +27,7 @@ from bpy.props import (
 )
 
 from ..solver import Intrinsics
+from .prop_callbacks import is_camera_object
 
 
 class LinePoseLine2D(bpy.types.PropertyGroup):
@@ -75,10 +76,6 @@ class LinePosePointPair(bpy.types.PropertyGroup):
     exact: StringProperty(name="Exact Values", options={'HIDDEN'})
 
 
-def _poll_camera(_self, obj):
-    return obj.type == 'CAMERA'
-
-
 class LinePosePhoto(bpy.types.PropertyGroup):
     # ``name`` is PropertyGroup's own StringProperty.
     image: PointerProperty(name="Image", type=bpy.types.Image, description="The photograph")
@@ -120,7 +117,7 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     points: CollectionProperty(type=LinePosePointPair)
     active_point_index: IntProperty(name="Active Point Pair", default=0)
 
-    camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=_poll_camera,
+    camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=is_camera_object,
                             description="The Blender camera of this photo")
 
     # Last solve.
