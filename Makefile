@@ -2,15 +2,18 @@
 #   make demo   build the extension, solve the shipped sample (and bake its texture), check that the .blend files
 #               open in the oldest Blender the manifest claims, print paths
 #   make test   set up .venv, run ruff and the whole test suite (tests/)
-# Set-up is automatic: .venv with the pinned requirements.txt (Python 3.11 and bpy 5.0, as the team develops
-# with), and for the demo the venv of the oldest claimed Blender (.venvs/bpy-4.2: Python 3.11, bpy 4.2), so
-# its files open in every Blender from 4.2 on. PYTHON=/path/to/python3.11 picks the interpreter of .venv,
-# PYTHON311= / PYTHON313= those of .venvs/.
+# Set-up is automatic: .venv with the pinned requirements.txt (Python 3.11, bpy 5.0), and for the demo the venv
+# of the oldest claimed Blender (.venvs/bpy-4.2: Python 3.11, bpy 4.2), so its files open in every Blender from
+# 4.2 on. PYTHON=/path/to/python3.11 picks the interpreter of .venv (and of the 3.11 venvs in .venvs/);
+# PYTHON311= / PYTHON313= pick those of .venvs/.
 #
 #   make test-matrix   the whole suite under every Blender line the manifest claims (requirements/bpy-*.txt),
 #                      each in its own cached venv .venvs/bpy-<line>; MATRIX="4.2 5.2" runs a subset
 #                      (see .ci/test-matrix)
 
+ifeq ($(origin PYTHON),command line)
+PYTHON311 ?= $(PYTHON)
+endif
 PYTHON ?= python3.11
 VENV   := .venv
 PY     := $(VENV)/bin/python

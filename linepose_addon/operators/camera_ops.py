@@ -14,7 +14,7 @@ class LINEPOSE_OT_create_camera(bpy.types.Operator):
 
     bl_idname = "linepose.create_camera"
     bl_label = "Create / Update Camera"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
@@ -36,7 +36,7 @@ class LINEPOSE_OT_look_through(bpy.types.Operator):
 
     bl_idname = "linepose.look_through"
     bl_label = "Look Through Camera"
-    bl_options = {'REGISTER', 'UNDO'}  # noqa: RUF012 (Blender wants a set)
+    bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
