@@ -3,10 +3,12 @@
 
 This module must import nothing, ``bpy`` above all. The ``bpy`` wheel of Blender 4.2 keeps one reference to
 every PropertyGroup class after ``unregister_class``; through the class's annotations it keeps each callback
-alive, and with it the callback's module globals. Blender 4.2 and 4.5 shut themselves down only when the
-``bpy`` module is freed at interpreter exit, so a callback whose globals hold ``bpy`` stops that shutdown
-and the process crashes in a static destructor after Python has ended (SIGSEGV at exit). Callbacks defined
-here hold only this module's globals, which reach nothing of Blender.
+alive, and with it the callback's module globals (which Python does not clear at exit once the module object
+itself is gone). Blender 4.2 and 4.5 shut themselves down only when the ``bpy`` module is freed at interpreter
+exit, so a callback whose globals hold ``bpy`` stops that shutdown, and the process crashes in a static
+destructor after Python has ended (SIGSEGV at exit). Callbacks defined
+here hold only this module's globals, which reach nothing of Blender; a callback that needs ``bpy`` or another
+add-on module imports it inside its body.
 tests/blender/test_clean_exit.py checks that registering and unregistering the add-on leaves a clean exit.
 """
 
