@@ -6,7 +6,7 @@ Under Blender (4.2 or later)::
     blender --background SCENE.blend --python examples/solve_camera.py -- \\
         --photo P.jpg --pairs P.json --save OUT.blend
 
-With the ``bpy`` wheel (Python 3.11, ``pip install bpy==5.0.1``)::
+With a ``bpy`` wheel (4.2 or later: ``pip install bpy``, in the Python version that wheel needs)::
 
     python examples/solve_camera.py --blend SCENE.blend --photo P.jpg --pairs P.json --save OUT.blend
 

@@ -27,6 +27,7 @@ from bpy.props import (
 )
 
 from ..solver import Intrinsics
+from .prop_callbacks import is_camera_object
 
 
 class LinePoseLine2D(bpy.types.PropertyGroup):
@@ -128,10 +129,6 @@ class LinePoseDetectSettings(bpy.types.PropertyGroup):
                                description="Suggest from the selected mesh objects instead of the paired ones")
 
 
-def _poll_camera(_self, obj):
-    return obj.type == 'CAMERA'
-
-
 class LinePosePhoto(bpy.types.PropertyGroup):
     # ``name`` is PropertyGroup's own StringProperty.
     image: PointerProperty(name="Image", type=bpy.types.Image, description="The photograph")
@@ -179,7 +176,7 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     active_suggestion_index: IntProperty(name="Active Suggestion", default=0)
     rejected: CollectionProperty(type=LinePoseRejected)
 
-    camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=_poll_camera,
+    camera: PointerProperty(name="Camera", type=bpy.types.Object, poll=is_camera_object,
                             description="The Blender camera of this photo")
 
     # Last solve.
