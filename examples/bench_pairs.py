@@ -137,7 +137,7 @@ class Bench:
         return [(tuple(l2[p.line_2d_uid].p1), tuple(l2[p.line_2d_uid].p2), tuple(l3[p.line_3d_uid].p1),
                  tuple(l3[p.line_3d_uid].p2)) for p in photo.pairs if p.enabled]
 
-    def row(self, photo_name, what, photo, res, truth, ref, n_hand, rounds="", seconds=()):
+    def row(self, photo_name, what, photo, res, truth, ref, n_hand, rounds="", seconds=(), cpu=()):
         pairs = self.pairs_of(photo)[n_hand:]
         ok = [truth.correct(*p) for p in pairs]
         inl = np.asarray(res.inliers, dtype=bool)[n_hand:] if res is not None else np.zeros(0, bool)
@@ -147,7 +147,7 @@ class Bench:
             camera_delta(truth.R, truth.C, ref, self.geometry.opk_from_rotation)
         self.rows.append(dict(photo=photo_name, what=what, pairs=len(used),
                               correct=float(np.mean(used)) if used else 0.0, rounds=rounds,
-                              seconds=max(seconds) if len(seconds) else 0.0,
+                              seconds=max(seconds) if len(seconds) else 0.0, cpu=max(cpu) if len(cpu) else 0.0,
                               ref=float(np.abs(d_ref).max()), truth=float(np.abs(d_tru).max())))
 
     # --- scenarios ------------------------------------------------------------------------------------
@@ -210,7 +210,7 @@ class Bench:
         self.hl.solve_photo(scene, photo)
         self.hl.detect_lines(photo)
         out = self.hl.auto_pairs(scene, photo, rounds=4)
-        self.row(name, "auto 4", photo, out.result, truth, ref, 4, out.rounds, out.seconds)
+        self.row(name, "auto 4", photo, out.result, truth, ref, 4, out.rounds, out.seconds, out.cpu_seconds)
 
     def rough(self, name, truth, ref, seed):
         import bpy
@@ -235,28 +235,30 @@ class Bench:
         except (self.hl.LinePoseError, self.hl.SolverError) as exc:
             print(f"{name}: rough seed {seed}: {exc}", flush=True)
             self.rows.append(dict(photo=name, what=f"rough {seed}", pairs=0, correct=0.0, rounds=0, seconds=0.0,
-                                  ref=float("inf"), truth=float("inf")))
+                                  cpu=0.0, ref=float("inf"), truth=float("inf")))
             return
-        self.row(name, f"rough {seed}", photo, out.result, truth, ref, 0, out.rounds, out.seconds)
+        self.row(name, f"rough {seed}", photo, out.result, truth, ref, 0, out.rounds, out.seconds,
+                 out.cpu_seconds)
 
     # --- report ---------------------------------------------------------------------------------------
 
     def report(self):
         print()
-        print(f"{'photo':8} {'run':9} {'pairs':>5} {'correct':>8} {'rounds':>6} {'s/round':>8} "
+        print(f"{'photo':8} {'run':9} {'pairs':>5} {'correct':>8} {'rounds':>6} {'s/round':>8} {'cpu s':>6} "
               f"{'Δ ref (σ)':>10} {'Δ truth (σ)':>12}")
         for r in self.rows:
             print(f"{r['photo']:8} {r['what']:9} {r['pairs']:5d} {100 * r['correct']:7.1f}% {str(r['rounds']):>6} "
-                  f"{r['seconds']:8.3f} {r['ref']:10.2f} {r['truth']:12.2f}")
+                  f"{r['seconds']:8.3f} {r.get('cpu', 0.0):6.3f} {r['ref']:10.2f} {r['truth']:12.2f}")
         print()
         for what in ("auto 4", "rough"):
             rs = [r for r in self.rows if r["what"].startswith(what)]
             good = [r for r in rs if r["pairs"] >= 40 and r["correct"] >= 0.97
                     and (r["ref"] <= 1.0 or r["truth"] <= 1.0) and (what != "rough" or r["rounds"] <= 3)]
             slow = max((r["seconds"] for r in rs), default=0.0)
+            slow_cpu = max((r.get("cpu", 0.0) for r in rs), default=0.0)
             print(f"{what}: {len(good)}/{len(rs)} runs with >= 40 pairs, >= 97 % correct, camera within 1 σ of the "
                   f"reference (or of the truth){', <= 3 rounds' if what == 'rough' else ''}; slowest round "
-                  f"{slow:.3f} s")
+                  f"{slow:.3f} s (CPU time {slow_cpu:.3f} s)")
 
 
 def main(argv):

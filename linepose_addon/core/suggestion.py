@@ -113,6 +113,7 @@ class Start:
     fixed_3d: np.ndarray
     aligned: bool = False
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 @dataclass
@@ -144,7 +145,7 @@ def start_pose(photo, D, model: Model, K, *, from_camera: bool = False) -> Start
             return Start(R, t, _grow.pose_covariance(R, t, K, F2, F3), F2, F3)
     if photo.camera is None:
         raise LinePoseError("No camera: solve the photo from a few pairs, or give it a camera placed by hand")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     R, t = blender_matrix_world_to_pose(photo.camera.matrix_world)
     R, t = np.asarray(R, dtype=float), np.asarray(t, dtype=float)
     V = visible_pieces(model.lines, R, t, K, depth_map(model.triangles, R, t, K))
@@ -156,7 +157,7 @@ def start_pose(photo, D, model: Model, K, *, from_camera: bool = False) -> Start
     L2 = np.stack([D.p1[A.segment], D.p2[A.segment]], axis=1)
     L3 = _grow.lines_under(model.lines[A.line], D.p1[A.segment], D.p2[A.segment], A.rotation, A.translation, K)
     return Start(A.rotation, A.translation, _grow.pose_covariance(A.rotation, A.translation, K, L2, L3), F2, F3,
-                 aligned=True, seconds=time.perf_counter() - t0)
+                 aligned=True, seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
 
 
 def _known(photo, p1, p2, tol_px: float = 2.0) -> bool:
@@ -275,13 +276,15 @@ def reject_suggestion(photo, index: int) -> None:
 @dataclass
 class AutoResult:
     """What :func:`auto_pairs` did: pairs added, rounds run, seconds per round (the first includes aligning
-    a hand-placed camera), whether the start was aligned, and the final solve's ``PoseResult``."""
+    a hand-placed camera; wall clock, and ``cpu_seconds`` in this process's CPU time), whether the start was
+    aligned, and the final solve's ``PoseResult``."""
 
     added: int
     rounds: int
     seconds: list = field(default_factory=list)
     aligned: bool = False
     result: object = None
+    cpu_seconds: list = field(default_factory=list)
 
 
 def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.GrowOptions | None = None,
@@ -316,7 +319,8 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
     if fresh:
         store_detections(photo, D)
     photo.suggestions.clear()
-    secs = list(G.seconds)
+    secs, cpu = list(G.seconds), list(G.cpu_seconds)
     if secs:
         secs[0] += st.seconds
-    return AutoResult(added, len(G.rounds), secs, st.aligned, res)
+        cpu[0] += st.cpu_seconds
+    return AutoResult(added, len(G.rounds), secs, st.aligned, res, cpu)

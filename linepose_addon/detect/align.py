@@ -54,7 +54,7 @@ class AlignOptions:
     hypothesis_lines: int = 14      #: the seen model edges with the fewest candidates make the hypotheses
     hypothesis_candidates: int = 5  #: each with its strongest candidates
     hypothesis_min_px: float = 60.0  #: shortest seen model edge that makes hypotheses, px
-    max_hypotheses: int = 30000     #: translation hypotheses scored at most
+    max_hypotheses: int = 10000     #: translation hypotheses scored at most (a random share of them beyond)
     hypothesis_finalists: int = 8   #: the best distinct hypotheses judged with the segments' extent
     inlier_px: float = 1.5          #: a candidate explains a piece within this at both ends, px
 

@@ -182,6 +182,7 @@ class GrowResult:
     rounds: list
     solves: list
     seconds: list
+    cpu_seconds: list = field(default_factory=list)
 
 
 def _solve(L2, L3, K, R, t, opts: GrowOptions):
@@ -213,11 +214,11 @@ def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *,
     if cov is None:
         cov = pose_covariance(R, t, K, F2, F3, opts)
     R, t = np.asarray(R, dtype=float), np.asarray(t, dtype=float)
-    rounds, solves, secs = [], [], []
+    rounds, solves, secs, cpu = [], [], [], []
     line = seg = np.zeros(0, np.int64)
     prev = set()
     for _ in range(opts.rounds):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         rd = suggest(D, L3, triangles, K, R, t, cov, opts)
         M = rd.matches
         L2 = np.concatenate([F2, np.stack([D.p1[M.segment], D.p2[M.segment]], axis=1)])
@@ -227,6 +228,7 @@ def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *,
         except SolverError:
             rounds.append(rd)
             secs.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             break
         inl = np.asarray(res.inliers, dtype=bool)[len(F2):]
         line, seg = M.line[inl], M.segment[inl]
@@ -237,8 +239,9 @@ def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *,
         rounds.append(rd)
         solves.append(res)
         secs.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         now = set(zip(line.tolist(), seg.tolist()))
         if now <= prev:
             break
         prev = now
-    return GrowResult(R, t, line, seg, rounds, solves, secs)
+    return GrowResult(R, t, line, seg, rounds, solves, secs, cpu)
