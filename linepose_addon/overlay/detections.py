@@ -2,7 +2,8 @@
 """Image Editor overlay of Detect Lines and Suggest Pairs (POST_PIXEL), drawn over the line tool's overlay:
 
 - the detected edges, thin and dim (cyan);
-- the suggestions, thick orange, each with its number and match score; the active one white-rimmed.
+- the suggestions, thick orange, labelled with their number and match score (the best 30 of those long enough on
+  screen, and the active one); the active one white-rimmed.
 
 Drawn only when the editor shows the active photo's image; registered by this module's own hooks.
 """
@@ -15,6 +16,8 @@ from .image_overlay import draw_segments, text
 
 DETECTION = (0.35, 0.85, 1.0)
 SUGGESTION = (1.0, 0.55, 0.1)
+LABEL_MIN_PX = 70.0     #: suggestions shorter than this on screen get no label (the active one always does)
+MAX_LABELS = 30
 _handles = []
 
 
@@ -42,9 +45,13 @@ def _draw(context):
         if 0 <= active < len(sug):
             draw_segments([sug[active]], (1, 1, 1), 7.0 * ui, alpha=0.9)
         draw_segments(sug, SUGGESTION, 3.5 * ui, alpha=0.95)
-        for i, ((a, b), s) in enumerate(zip(sug, photo.suggestions)):
-            text(0.5 * (a[0] + b[0]) + 6 * ui, 0.5 * (a[1] + b[1]) + 4 * ui, f"S{i + 1} {s.score:.0f}",
-                 SUGGESTION, int(11 * ui))
+        shown = 0
+        for i, ((a, b), s) in enumerate(zip(sug, photo.suggestions)):   # best first
+            long_enough = (b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 >= (LABEL_MIN_PX * ui) ** 2
+            if i == active or (long_enough and shown < MAX_LABELS):
+                text(0.5 * (a[0] + b[0]) + 6 * ui, 0.5 * (a[1] + b[1]) + 4 * ui, f"S{i + 1} {s.score:.0f}",
+                     (1, 1, 1) if i == active else SUGGESTION, int(11 * ui))
+                shown += i != active
     gpu.state.blend_set('NONE')
 
 
