@@ -231,7 +231,8 @@ STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5), (step_sideba
 for _k in range(len(HAND)):
     STEPS.append((drag(_k), 1.6))
 STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 1.5), (later_shot("detected"), 0.5),
-          (step_suggest, 1.0), (step_scroll_sidebar, 1.5), (later_shot("suggested"), 0.5), (step_reject, 0.5), (step_accept, 0.5),
+          (step_suggest, 1.0), (step_scroll_sidebar, 1.5), (later_shot("suggested"), 0.5), (step_reject, 0.5),
+          (step_accept, 0.5),
           (step_solve_after, 1.5), (later_shot("accepted_solved"), 0.5), (step_undo, 1.0), (step_redo, 1.0),
           (step_click_detection, 1.5), (step_after_click, 1.0), (later_shot("clicked_detection"), 0.5),
           (finish, 0.1)]
