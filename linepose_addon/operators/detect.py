@@ -128,14 +128,11 @@ class LINEPOSE_OT_suggest_pairs(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class LINEPOSE_OT_accept_suggestions(bpy.types.Operator):
-    """Turn suggestions into pairs (index −1: all of them)"""
+class _OnSuggestion:
+    """What Accept and Reject share: an ``index`` (−1: see the subclass), a poll that needs suggestions, and
+    ``act(photo) -> report text`` run with the user's mistakes reported."""
 
-    bl_idname = "linepose.accept_suggestions"
-    bl_label = "Accept"
     bl_options = {'REGISTER', 'UNDO'}
-
-    index: IntProperty(name="Index", default=-1, description="The suggestion to accept (−1: all)")
 
     @classmethod
     def poll(cls, context):
@@ -143,38 +140,40 @@ class LINEPOSE_OT_accept_suggestions(bpy.types.Operator):
             lambda p: len(p.suggestions) > 0, "No suggestions: Suggest Pairs first")) is not None
 
     def execute(self, context):
-        photo = headless.active_photo(context)
         try:
-            made = headless.accept_suggestions(photo, None if self.index < 0 else [self.index])
+            msg = self.act(headless.active_photo(context))
         except USER_ERRORS as exc:
             return report_error(self, exc)
-        self.report({'INFO'}, f"{len(made)} pairs added")
+        if msg:
+            self.report({'INFO'}, msg)
         _redraw(context)
         return {'FINISHED'}
 
 
-class LINEPOSE_OT_reject_suggestion(bpy.types.Operator):
+class LINEPOSE_OT_accept_suggestions(_OnSuggestion, bpy.types.Operator):
+    """Turn suggestions into pairs (index −1: all of them)"""
+
+    bl_idname = "linepose.accept_suggestions"
+    bl_label = "Accept"
+
+    index: IntProperty(name="Index", default=-1, description="The suggestion to accept (−1: all)")
+
+    def act(self, photo):
+        made = headless.accept_suggestions(photo, None if self.index < 0 else [self.index])
+        return f"{len(made)} pairs added"
+
+
+class LINEPOSE_OT_reject_suggestion(_OnSuggestion, bpy.types.Operator):
     """Drop a suggestion; it is not suggested again"""
 
     bl_idname = "linepose.reject_suggestion"
     bl_label = "Reject"
-    bl_options = {'REGISTER', 'UNDO'}
 
     index: IntProperty(name="Index", default=-1, description="The suggestion to reject (−1: the active one)")
 
-    @classmethod
-    def poll(cls, context):
-        return poll_photo(cls, context, need_image=False, require=(
-            lambda p: len(p.suggestions) > 0, "No suggestions")) is not None
-
-    def execute(self, context):
-        photo = headless.active_photo(context)
-        try:
-            headless.reject_suggestion(photo, photo.active_suggestion_index if self.index < 0 else self.index)
-        except USER_ERRORS as exc:
-            return report_error(self, exc)
-        _redraw(context)
-        return {'FINISHED'}
+    def act(self, photo):
+        headless.reject_suggestion(photo, photo.active_suggestion_index if self.index < 0 else self.index)
+        return ""
 
 
 class LINEPOSE_OT_auto_pairs(bpy.types.Operator):
