@@ -34,7 +34,8 @@ from .geometry import (
     rotation_angle_deg,
     rotation_from_opk,
 )
-from .refine import Problem, refine
+from .problem import Problem
+from .refine import refine
 from .synthetic import random_problem
 
 #: the seed method is "converged" when its Gauss-Newton step max |Δ| < 1e-6 (m / rad); at the default 1e-10 it

@@ -8,16 +8,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from .types import Intrinsics
 
-def point_normals(points_2d: np.ndarray, K_inv: np.ndarray) -> np.ndarray:
-    """Normals (2M, 3) of the lines x = u and y = v through each pixel point (M, 2), in normalised coordinates."""
-    m = len(points_2d)
-    if m == 0:
+
+def point_normals(points_2d: np.ndarray, K: Intrinsics) -> np.ndarray:
+    """Unit normals (2M, 3) of the planes through the centre and the lines u = u_p and v = v_p through each pixel
+    point (M, 2), camera frame."""
+    if not len(points_2d):
         return np.zeros((0, 3))
-    xn = np.concatenate([points_2d, np.ones((m, 1))], axis=1) @ K_inv.T
-    na = np.stack([np.ones(m), np.zeros(m), -xn[:, 0] / xn[:, 2]], axis=1)
-    nb = np.stack([np.zeros(m), np.ones(m), -xn[:, 1] / xn[:, 2]], axis=1)
-    out = np.stack([na, nb], axis=1).reshape(-1, 3)
+    xn = (points_2d[:, 0] - K.cx) / K.fx
+    yn = (points_2d[:, 1] - K.cy) / K.fy
+    out = np.zeros((len(points_2d), 2, 3))
+    out[:, 0, 0] = out[:, 1, 1] = 1.0
+    out[:, 0, 2], out[:, 1, 2] = -xn, -yn
+    out = out.reshape(-1, 3)
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
@@ -32,9 +36,10 @@ def stack_constraints(normals: np.ndarray, lines_3d: np.ndarray, pnormals: np.nd
     return n_rows, X_rows
 
 
-def normalise_world(X: np.ndarray) -> tuple[np.ndarray, float]:
-    """Centroid (3,) and RMS radius of the points (C, 3)."""
+def normalise_world(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Points (C, 3) centred on their centroid and scaled to unit RMS radius (Hartley's normalisation):
+    (the normalised points (C, 3), the centroid (3,), the radius)."""
     mu = X.sum(axis=0) / len(X)
     Y = X - mu
-    s = float(np.sqrt(np.einsum("ij,ij->", Y, Y) / len(X)))
-    return mu, (s if s > 0 else 1.0)
+    s = float(np.sqrt(np.einsum("ij,ij->", Y, Y) / len(X))) or 1.0
+    return Y / s, mu, s

@@ -14,48 +14,12 @@ import numpy as np
 from .types import Intrinsics
 
 
-def det3(M: np.ndarray) -> float:
-    """Determinant of a (3, 3) matrix (without np.linalg's per-call overhead)."""
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M.tolist()
-    return m00 * (m11 * m22 - m12 * m21) - m01 * (m10 * m22 - m12 * m20) + m02 * (m10 * m21 - m11 * m20)
-
-
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (..., 3) arrays (np.cross without its axis handling overhead)."""
+    """Row-wise cross product of (..., 3) arrays (np.cross costs 7× as much on small arrays: the seed method calls
+    this three times per Gauss–Newton iteration, for up to 20,000 iterations)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def eigvalsh3(S: np.ndarray) -> tuple[float, float, float]:
-    """Eigenvalues (ascending) of a symmetric positive semi-definite (3, 3) matrix, without LAPACK's call cost.
-
-    The largest comes from the trigonometric closed form, the other two from the trace and det S = λ₀λ₁λ₂, so that
-    the smallest (and a coinciding pair at the bottom) is exact in absolute terms (~1e-16 · λ_max) — what the rank
-    tests need (parallel lines: λ₁ ≈ λ₀ ≈ 0; coplanar points: λ₀ ≈ 0). Only a coinciding pair at the top is split
-    by up to ~1e-8 relative (acos near ±1), which the heuristic thresholds on it do not notice.
-    """
-    (s00, s01, s02), (_, s11, s12), (_, _, s22) = S.tolist()
-    q = (s00 + s11 + s22) / 3.0
-    d0, d1, d2 = s00 - q, s11 - q, s22 - q
-    off = s01 * s01 + s02 * s02 + s12 * s12
-    p2 = (d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * off) / 6.0
-    if p2 <= 0.0:
-        return q, q, q
-    p = p2 ** 0.5
-    det_c = d0 * (d1 * d2 - s12 * s12) - s01 * (s01 * d2 - s12 * s02) + s02 * (s01 * s12 - d1 * s02)  # det(S − qI)
-    r = min(max(det_c / (2.0 * p * p2), -1.0), 1.0)
-    lmax = q + 2.0 * p * math.cos(math.acos(r) / 3.0)
-    if lmax <= 0.0:
-        return 0.0, 0.0, 0.0
-    det = s00 * (s11 * s22 - s12 * s12) - s01 * (s01 * s22 - s12 * s02) + s02 * (s01 * s12 - s11 * s02)
-    rest = max(3.0 * q - lmax, 0.0)                   # λ₀ + λ₁
-    prod = max(det / lmax, 0.0)                       # λ₀ · λ₁
-    disc = rest * rest - 4.0 * prod
-    if disc <= 0.0:                                   # a repeated pair (or rounding): λ₀ = λ₁
-        return 0.5 * rest, 0.5 * rest, lmax
-    lmid = 0.5 * (rest + disc ** 0.5)
-    return prod / lmid, lmid, lmax                    # prod / λ₁ ≤ λ₁: no cancellation for a small λ₀
 
 
 def so3_exp(w: np.ndarray) -> np.ndarray:
@@ -180,22 +144,14 @@ def depths(R: np.ndarray, t: np.ndarray, X: np.ndarray) -> np.ndarray:
     return np.asarray(X, dtype=float).reshape(-1, 3) @ R[2] + t[2]
 
 
-def image_lines(lines_2d: np.ndarray, d: np.ndarray | None = None, sq: np.ndarray | None = None) -> np.ndarray:
+def image_lines(lines_2d: np.ndarray) -> np.ndarray:
     """Homogeneous pixel lines (N, 3) through the endpoint pairs (N, 2, 2), scaled so that a² + b² = 1.
 
-    ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line. ``d`` (N, 2) = end − start and
-    ``sq`` (N,) = |d|² may be passed when already known.
+    ``l @ (u, v, 1)`` is then the signed distance of the pixel (u, v) to the line.
     """
     x1, y1, x2, y2 = lines_2d.reshape(-1, 4).T
-    if d is None:
-        d = lines_2d[:, 1] - lines_2d[:, 0]
-        sq = np.einsum("ij,ij->i", d, d)
-    L = np.empty((len(lines_2d), 3))
-    np.negative(d[:, 1], out=L[:, 0])        # a = y1 − y2
-    L[:, 1] = d[:, 0]                        # b = x2 − x1
-    np.subtract(x1 * y2, x2 * y1, out=L[:, 2])
-    L /= np.sqrt(sq)[:, None]
-    return L
+    L = np.array([y1 - y2, x2 - x1, x1 * y2 - x2 * y1]).T     # (x1, y1, 1) × (x2, y2, 1)
+    return L / np.hypot(L[:, 0], L[:, 1])[:, None]
 
 
 def plane_normals(lines_px: np.ndarray, K: Intrinsics) -> np.ndarray:

@@ -14,20 +14,22 @@ from .constraints import normalise_world
 from .geometry import nearest_rotation
 
 
-def plane_frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Best-fit plane of points (C, 3): origin (3,), right-handed basis B (3, 3) (columns e1, e2, normal), scale."""
-    mu, s = normalise_world(X)
-    _, _, Vt = np.linalg.svd(X - mu, full_matrices=False)
+def plane_frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Best-fit plane of points (C, 3): their normalised coordinates (C, 3) (see
+    :func:`~solver.constraints.normalise_world`), origin (3,), right-handed basis B (3, 3) (columns e1, e2,
+    normal), scale."""
+    Xn, mu, s = normalise_world(X)
+    _, _, Vt = np.linalg.svd(Xn, full_matrices=False)
     e1, e2 = Vt[0], Vt[1]
     B = np.stack([e1, e2, np.cross(e1, e2)], axis=1)
-    return mu, B, s
+    return Xn, mu, B, s
 
 
 def planar_poses(n_rows: np.ndarray, X_rows: np.ndarray, estimate_focal: bool = False
                  ) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """Both sign choices of the homography pose: list of (R (3, 3), t (3,), g); empty if degenerate."""
-    mu, B, s = plane_frame(X_rows)
-    xy = (X_rows - mu) @ B[:, :2] / s
+    Xn, mu, B, s = plane_frame(X_rows)
+    xy = Xn @ B[:, :2]
     xh = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
     A = (n_rows[:, :, None] * xh[:, None, :]).reshape(len(xy), 9)
     _, sv, Vt = np.linalg.svd(A, full_matrices=False)

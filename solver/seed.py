@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .covariance import pose_std
 from .geometry import _rx, _ry, _rz, cross, image_lines, opk_from_rotation, pair_rms, rotation_from_opk
-from .refine import Problem, pose_std
+from .problem import Problem
 from .types import Intrinsics, InvalidInputError, PoseResult, SolveOptions, TooFewPairsError
 
 

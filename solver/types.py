@@ -98,7 +98,7 @@ class SolveOptions:
     ransac_confidence: float = 0.9999  #: probability of drawing one all-inlier sample
     ransac_max_samples: int = 2000     #: cap on minimal samples
     ransac_batch: int = 32             #: minimal samples solved per vectorised batch
-    seed: int = 0                      #: RNG seed of the sampler (results are deterministic)
+    seed: int = 0                      #: seed of each randomised stage (P3L triples, RANSAC): deterministic results
     seed_max_iterations: int = 20000   #: iteration cap of ``method="seed"`` (the paper's order)
     seed_tolerance: float = 1e-10      #: ``method="seed"`` stops when max |Δ| falls below this
 

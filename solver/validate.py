@@ -1,13 +1,16 @@
-"""Input checks of ``solve_pose``: shapes, finiteness, zero-length segments, counts, degeneracy."""
+"""Input checks of ``solve_pose``: options, shapes, finiteness, zero-length segments, counts, degeneracy."""
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from .geometry import eigvalsh3
+from .data import SolveData
 from .types import DegenerateConfigurationError, Intrinsics, InvalidInputError, TooFewPairsError
+
+METHODS = ("auto", "seed")
 
 
 def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
@@ -31,20 +34,48 @@ def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
 
 
 class Checked(NamedTuple):
-    """Validated inputs, and the segment vectors the checks computed (reused by the solver)."""
+    """Validated inputs."""
 
     lines_2d: np.ndarray   #: (N, 2, 2)
     lines_3d: np.ndarray   #: (N, 2, 3)
     points_2d: np.ndarray  #: (M, 2)
     points_3d: np.ndarray  #: (M, 3)
-    d2: np.ndarray         #: (N, 2) image segment vectors (end − start), px
-    sq2: np.ndarray        #: (N,) their squared lengths
-    d3: np.ndarray         #: (N, 3) world segment vectors, m
-    sq3: np.ndarray        #: (N,) their squared lengths
+
+
+def check_method(method) -> None:
+    if method not in METHODS:
+        raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
+
+
+def check_threshold(threshold_px, default: float) -> float:
+    """The inlier threshold (px): ``threshold_px``, or ``default`` when it is None."""
+    try:
+        thr = default if threshold_px is None else float(threshold_px)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"threshold_px must be a number, got {threshold_px!r}") from None
+    if not math.isfinite(thr) or thr <= 0:
+        raise InvalidInputError(f"threshold_px must be positive, got {threshold_px}")
+    return thr
+
+
+def check_initial(initial) -> tuple[np.ndarray, np.ndarray] | None:
+    """``initial`` as (R (3, 3), t (3,)) floats, or None."""
+    if initial is None:
+        return None
+    try:
+        R0 = np.asarray(initial[0], dtype=float).reshape(3, 3)
+        t0 = np.asarray(initial[1], dtype=float).reshape(3)
+    except (TypeError, ValueError, IndexError):
+        raise InvalidInputError("initial must be a pair (R (3, 3), t (3,))") from None
+    if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(t0))):
+        raise InvalidInputError("initial pose has NaN or infinite values")
+    if abs(np.linalg.det(R0) - 1.0) > 1e-3 or np.max(np.abs(R0 @ R0.T - np.eye(3))) > 1e-3:
+        raise InvalidInputError("initial rotation is not a rotation matrix")
+    return R0, t0
 
 
 def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d) -> Checked:
-    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3) (and the segment vectors, see :class:`Checked`)."""
+    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3)."""
     if not isinstance(K, Intrinsics):
         raise InvalidInputError(f"K must be a solver.Intrinsics, got {type(K).__name__}")
     l2 = as_array(lines_2d, (2, 2), "lines_2d")
@@ -60,19 +91,25 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d) -> Checked:
         p3 = as_array(points_3d, (3,), "points_3d")
     if len(p2) != len(p3):
         raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
+    _check_lengths(l2, l3)
+    return Checked(l2, l3, p2, p3)
+
+
+def _check_lengths(l2: np.ndarray, l3: np.ndarray) -> None:
+    """No zero-length segment (image: 1e-6 px; world: 1e-9 of the largest coordinate)."""
+    if not len(l2):
+        return
     d2 = l2[:, 1] - l2[:, 0]
     d3 = l3[:, 1] - l3[:, 0]
     sq2 = np.einsum("ij,ij->i", d2, d2)
     sq3 = np.einsum("ij,ij->i", d3, d3)
-    if len(l2):
-        if sq2.min() < 1e-12:
-            raise InvalidInputError(f"{int(np.sum(sq2 < 1e-12))} image line(s) have zero length "
-                                    f"(first: pair {int(np.argmax(sq2 < 1e-12))})")
-        tiny = (1e-9 * max(1.0, float(np.abs(l3).max()))) ** 2
-        if sq3.min() < tiny:
-            raise InvalidInputError(f"{int(np.sum(sq3 < tiny))} world line(s) have zero length "
-                                    f"(first: pair {int(np.argmax(sq3 < tiny))})")
-    return Checked(l2, l3, p2, p3, d2, sq2, d3, sq3)
+    if sq2.min() < 1e-12:
+        raise InvalidInputError(f"{int(np.sum(sq2 < 1e-12))} image line(s) have zero length "
+                                f"(first: pair {int(np.argmax(sq2 < 1e-12))})")
+    tiny = (1e-9 * max(1.0, float(np.abs(l3).max()))) ** 2
+    if sq3.min() < tiny:
+        raise InvalidInputError(f"{int(np.sum(sq3 < tiny))} world line(s) have zero length "
+                                f"(first: pair {int(np.argmax(sq3 < tiny))})")
 
 
 def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
@@ -87,46 +124,48 @@ def check_counts(n_lines: int, n_points: int, estimate_focal: bool) -> None:
                                f"{n_lines} lines and {n_points} points")
 
 
-def check_degenerate(lines_3d: np.ndarray, points_3d: np.ndarray, lines_2d: np.ndarray, lines_px: np.ndarray, *,
-                     dirs: np.ndarray | None = None, gram: np.ndarray | None = None,
-                     gram_eig: tuple[float, float, float] | None = None, scale: float | None = None) -> None:
-    """Reject configurations that cannot fix a pose whatever the camera (DegenerateConfigurationError).
+def check_degenerate(D: SolveData, scale: float | None = None) -> None:
+    """Reject line configurations that cannot fix a pose whatever the camera (DegenerateConfigurationError).
 
-    lines_3d (N, 2, 3), points_3d (M, 3), lines_2d (N, 2, 2) pixel endpoints, lines_px (N, 3) their unit lines;
-    optional (when already computed): dirs (N, 3) unit world directions, gram = dirsᵀ dirs (3, 3) and its
-    eigenvalues (ascending), scale = the size of the world points (m).
+    ``scale`` (m, default ``D.radius``) is the size of the scene that "all lines through one point" is judged
+    against. Point pairs fix what lines alone may not: with any, nothing is rejected here.
     """
-    if len(points_3d):
+    if D.m:
         return
-    if dirs is None:
-        d = lines_3d[:, 1] - lines_3d[:, 0]
-        dirs = d / np.linalg.norm(d, axis=1, keepdims=True)
-    n = len(dirs)
-    S = dirs.T @ dirs if gram is None else gram
-    ev = eigvalsh3(S) if gram_eig is None else gram_eig
-    if ev[1] < 1e-12 * n:
+    n = D.n
+    if D.dir_eig[1] < 1e-12 * n:
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines are parallel")
-    # all lines through one point: the least-squares point p closest to every line solves Σ (I − d dᵀ) p = b
-    p0 = lines_3d[:, 0]
-    b = (p0.sum(axis=0) - dirs.T @ np.einsum("ij,ij->i", dirs, p0)).tolist()
-    (s00, s01, s02), (_, s11, s12), (_, _, s22) = S.tolist()
-    a00, a11, a22, a01, a02, a12 = n - s00, n - s11, n - s22, -s01, -s02, -s12   # A = n I − S, symmetric
-    c00, c01, c02 = a11 * a22 - a12 * a12, a02 * a12 - a01 * a22, a01 * a12 - a02 * a11
-    det = a00 * c00 + a01 * c01 + a02 * c02  # = Π (n − λ_i) ≥ n (n − λ_max) (n − λ_mid) > 0 here
-    c11, c12, c22 = a00 * a22 - a02 * a02, a01 * a02 - a00 * a12, a00 * a11 - a01 * a01
-    p = np.array([c00 * b[0] + c01 * b[1] + c02 * b[2], c01 * b[0] + c11 * b[1] + c12 * b[2],
-                  c02 * b[0] + c12 * b[1] + c22 * b[2]]) / det
-    v = p0 - p
-    w = v - np.einsum("ij,ij->i", v, dirs)[:, None] * dirs
-    if scale is None:
-        X = lines_3d.reshape(-1, 3)
-        scale = float(np.abs(X - X[0]).max()) or 1.0
-    if float(np.einsum("ij,ij->i", w, w).max()) < (1e-6 * scale) ** 2:
+    tol = 1e-6 * (D.radius if scale is None else scale)
+    if _through_one_point(D, tol):
         raise DegenerateConfigurationError(f"degenerate configuration: all {n} world lines pass through one point")
     # all image lines identical (every world line in one plane through the camera centre): every endpoint lies
     # on the first line, to 1e-3 px
-    l0 = lines_px[0]
-    if float(np.abs(lines_2d.reshape(-1, 2) @ l0[:2] + l0[2]).max()) < 1e-3:
+    l0 = D.lines_px[0]
+    if float(np.abs(D.lines_2d.reshape(-1, 2) @ l0[:2] + l0[2]).max()) < 1e-3:
         raise DegenerateConfigurationError(
             "degenerate configuration: all image lines coincide (the world lines lie in one plane through "
             "the camera centre)")
+
+
+def _through_one_point(D: SolveData, tol: float) -> bool:
+    """Whether one point lies within ``tol`` of every world line (they are not all parallel)."""
+    dirs, p0 = D.dirs, D.lines_3d[:, 0]
+    if not _may_meet(p0[0], dirs[0], p0[1], dirs[1], 2.0 * tol):
+        return False   # the first two lines do not meet: no point is within tol of both
+    # the least-squares point p closest to every line solves Σ (I − d dᵀ) p = Σ (I − d dᵀ) p0
+    b = p0.sum(axis=0) - dirs.T @ np.einsum("ij,ij->i", dirs, p0)
+    p = np.linalg.solve(D.n * np.eye(3) - D.dir_gram, b)   # positive definite: not all parallel
+    v = p0 - p
+    w = v - np.einsum("ij,ij->i", v, dirs)[:, None] * dirs   # from p to each line, perpendicular to it
+    return float(np.einsum("ij,ij->i", w, w).max()) < tol * tol
+
+
+def _may_meet(p: np.ndarray, d: np.ndarray, q: np.ndarray, e: np.ndarray, tol: float) -> bool:
+    """Whether the lines p + s d and q + s e (d, e unit, (3,)) come within ``tol`` of each other; True for
+    (nearly) parallel lines."""
+    de = float(d @ e)
+    nn = 1.0 - de * de                # |d × e|²
+    if nn < 1e-12:
+        return True
+    # the distance is |(q − p) · (d × e)| / |d × e|
+    return abs(float(np.linalg.det(np.array([q - p, d, e])))) <= tol * math.sqrt(nn)

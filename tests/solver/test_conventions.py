@@ -45,8 +45,8 @@ def test_so3_exp_log_round_trip():
 
 def test_std_propagation_matches_finite_differences():
     """The analytic (C, ω, φ, κ) Jacobian behind PoseResult.std equals a numerical one."""
+    from solver.covariance import pose_std
     from solver.geometry import camera_center
-    from solver.refine import pose_std
     rng = np.random.default_rng(3)
     for _ in range(20):
         R, t = random_rotation(rng), rng.normal(size=3) * 5
@@ -59,7 +59,7 @@ def test_std_propagation_matches_finite_differences():
             d = np.zeros(6)
             d[k] = 1e-7
             E = so3_exp(d[:3])
-            R2, t2 = E @ R, E @ t + d[3:]  # the increment of solver.refine.apply_step
+            R2, t2 = E @ R, E @ t + d[3:]  # the increment of solver.problem.CameraProblem.step
             D[:3, k] = (camera_center(R2, t2) - camera_center(R, t)) / 1e-7
             D[3:, k] = (opk_from_rotation(R2.T) - opk_from_rotation(R.T)) / 1e-7
         sd = np.sqrt(np.diag(D @ cov @ D.T))

@@ -1,11 +1,15 @@
-"""The small numerical kernels behind the fast path: closed-form eigenvalues, polar rotation, LM's H⁻¹."""
+"""The small numerical kernels: the eigenvalues behind the rank tests, polar rotation, LM's H⁻¹."""
 
 import numpy as np
 import pytest
 
-from solver.geometry import eigvalsh3, image_lines, polar_rotation
-from solver.refine import Problem, pose_std, refine
+from solver.covariance import pose_std
+from solver.data import SolveData
+from solver.geometry import image_lines, polar_rotation
+from solver.refine import Problem, refine
 from solver.synthetic import random_problem, random_rotation
+from solver.types import DegenerateConfigurationError
+from solver.validate import check_degenerate
 
 
 def _gram(kind, rng):
@@ -26,24 +30,35 @@ def _gram(kind, rng):
 
 
 @pytest.mark.parametrize("kind", ["general", "parallel", "planar", "two-families", "axes", "scales"])
-def test_eigvalsh3_matches_lapack_in_absolute_terms(kind):
+def test_rank_tests_see_exact_small_eigenvalues(kind):
+    """The rank tests compare the small eigenvalues of a 3×3 Gram matrix with ~1e-12 λ_max (parallel lines:
+    λ₁ ≈ λ₀ ≈ 0; coplanar points: λ₀ ≈ 0): np.linalg.eigvalsh must give them exact to far better than that."""
     rng = np.random.default_rng(11)
     for _ in range(500):
         S = _gram(kind, rng)
-        ref = np.linalg.eigvalsh(S)
-        got = np.array(eigvalsh3(S))
-        assert np.all(np.diff(got) >= -1e-12 * ref[2])
-        # rank tests compare the small eigenvalues with ~1e-12 λ_max: they must be exact to far better than that;
-        # a coinciding pair at the top may be split by ~1e-8 relative (the thresholds on it are heuristics)
-        assert abs(got[0] - ref[0]) <= (1e-12 if kind in ("general", "axes") else 1e-13) * ref[2], (kind, got, ref)
-        if kind in ("parallel", "planar"):
-            assert abs(got[1] - ref[1]) <= 1e-13 * ref[2], (kind, got, ref)
-        assert np.abs(got - ref).max() <= 1e-7 * ref[2], (kind, got, ref)
+        ev = np.linalg.eigvalsh(S)
+        assert np.all(np.diff(ev) >= -1e-12 * ev[2])
+        if kind in ("parallel", "planar", "two-families"):      # rank 1 or 2: the zero eigenvalues stay zero
+            assert abs(ev[0]) <= 1e-13 * ev[2], (kind, ev)
+        if kind == "parallel":
+            assert abs(ev[1]) <= 1e-13 * ev[2], (kind, ev)
 
 
-def test_eigvalsh3_edge_cases():
-    assert eigvalsh3(np.zeros((3, 3))) == (0.0, 0.0, 0.0)
-    assert np.allclose(eigvalsh3(2.0 * np.eye(3)), (2.0, 2.0, 2.0))
+def test_rank_tests_on_scenes():
+    """Coplanar scenes are planar (planarity < 1e-6, the homography start), general ones are not, and lines
+    made parallel up to rounding are rejected as parallel."""
+    rng = np.random.default_rng(15)
+    for kind in ("coplanar", "coplanar-grid", "general", "parallel3"):
+        for _ in range(20):
+            pb = random_problem(rng, 8, 0.5, kind)
+            D = SolveData.from_pairs(pb.lines_2d, pb.lines_3d, np.zeros((0, 2)), np.zeros((0, 3)), pb.K)
+            assert (D.planarity < 1e-6) == kind.startswith("coplanar"), (kind, D.planarity)
+            l3 = pb.lines_3d.copy()
+            d = rng.normal(size=3)
+            l3[:, 1] = l3[:, 0] + np.outer(rng.uniform(1, 5, 8), d) * (1 + 1e-16 * rng.normal(size=(8, 1)))
+            D = SolveData.from_pairs(pb.lines_2d, l3, np.zeros((0, 2)), np.zeros((0, 3)), pb.K)
+            with pytest.raises(DegenerateConfigurationError, match="parallel"):
+                check_degenerate(D)
 
 
 def test_polar_rotation_is_the_closest_rotation():
@@ -78,7 +93,7 @@ def test_refine_h_inv_is_the_inverse_of_its_h():
 
 
 def test_refine_matches_a_converged_reference():
-    """The early stop (predicted decrease ≤ 1e-5 of the cost) leaves the pose at the optimum to ~1e-4 σ."""
+    """The early stop (estimated decrease still to come ≤ 1e-6 of the cost) leaves the cost at the optimum's."""
     rng = np.random.default_rng(14)
     for _ in range(30):
         pb = random_problem(rng, 12, 1.0, "general")

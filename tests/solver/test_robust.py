@@ -77,15 +77,16 @@ def test_wrong_pairs_with_the_focal_length_estimated(kind):
 
 def test_trim_drops_the_worst_fitting_pairs():
     """The fallback when no sample agrees: refit, drop the worst pair, refit … (here: 2 wrong pairs of 10)."""
-    from solver import robust
-    from solver.solve import _DEFAULTS, _Data
+    from solver import SolveOptions
+    from solver.data import SolveData
+    from solver.trim import trim
     from solver.validate import check_inputs
     rng = np.random.default_rng(41)
     for _ in range(10):
         pb = random_problem(rng, 10, 0.5, "general", outlier_ratio=0.2, partial=False)
-        D = _Data(check_inputs(pb.lines_2d, pb.lines_3d, pb.K, None, None), pb.K)
-        out = robust.trim(D, pb.R, pb.t, pb.K, 4.0, False, _DEFAULTS)
-        assert out is not None and out[-1] == "trimmed"
-        cost, R, t, K, inl, pin, its, res, src = out
+        D = SolveData.from_pairs(*check_inputs(pb.lines_2d, pb.lines_3d, pb.K, None, None), pb.K)
+        out = trim(D, pb.R, pb.t, pb.K, 4.0, False, SolveOptions())
+        assert out is not None and out.source == "trimmed"
+        inl, R = out.line_inliers, out.fit.R
         assert np.array_equal(inl, pb.inliers)
         assert rotation_angle_deg(R, pb.R) < 1.0
