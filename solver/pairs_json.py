@@ -58,7 +58,16 @@ def pairs_from_dict(d, source: str = "pairs file") -> PairsFile:
         raise PairsFileError(f"{source}: the top level must be a JSON object")
     if d.get("format") != FORMAT:
         raise PairsFileError(f"{source}: 'format' must be {FORMAT!r}, got {d.get('format')!r}")
-    img = d.get("image")
+    w, h, path = _image(d.get("image"), source)
+    K = _intrinsics(d.get("intrinsics"), w, h, source)
+    l2, l3 = _pairs(d.get("pairs"), (2, 2), (2, 3), "pairs", "pair", source)
+    points = d.get("points")
+    p2, p3 = _pairs([] if points is None else points, (2,), (3,), "points", "point", source)
+    return PairsFile(w, h, l2, l3, K, path, p2, p3)
+
+
+def _image(img, source: str) -> tuple[int, int, str | None]:
+    """(width, height, path) of the file's ``"image"`` object."""
     if not isinstance(img, dict):
         raise PairsFileError(f"{source}: missing 'image' object with width and height")
     try:
@@ -71,39 +80,35 @@ def pairs_from_dict(d, source: str = "pairs file") -> PairsFile:
     path = img.get("path")
     if path is not None and not isinstance(path, str):
         raise PairsFileError(f"{source}: image path must be a string")
-    K = None
-    if d.get("intrinsics") is not None:
-        k = d["intrinsics"]
-        if not isinstance(k, dict) or "fx" not in k:
-            raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
-        try:
-            vals = {key: (None if k.get(key) is None else float(k[key])) for key in ("fx", "fy", "cx", "cy")}
-            K = Intrinsics(width=w, height=h, **vals)
-        except (TypeError, ValueError, InvalidInputError) as exc:
-            raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
-    pairs = d.get("pairs")
-    if not isinstance(pairs, list):
-        raise PairsFileError(f"{source}: 'pairs' must be a list")
-    l2 = np.zeros((len(pairs), 2, 2))
-    l3 = np.zeros((len(pairs), 2, 3))
-    for i, p in enumerate(pairs):
+    return w, h, path
+
+
+def _intrinsics(k, w: int, h: int, source: str) -> Intrinsics | None:
+    """The file's ``"intrinsics"`` (None when absent)."""
+    if k is None:
+        return None
+    if not isinstance(k, dict) or "fx" not in k:
+        raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
+    try:
+        vals = {key: (None if k.get(key) is None else float(k[key])) for key in ("fx", "fy", "cx", "cy")}
+        return Intrinsics(width=w, height=h, **vals)
+    except (TypeError, ValueError, InvalidInputError) as exc:
+        raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
+
+
+def _pairs(items, shape_2d: tuple, shape_3d: tuple, key: str, what: str, source: str
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``"image"`` and ``"world"`` arrays (N, *shape_2d), (N, *shape_3d) of the list under ``key``."""
+    if not isinstance(items, list):
+        raise PairsFileError(f"{source}: '{key}' must be a list")
+    a2 = np.zeros((len(items), *shape_2d))
+    a3 = np.zeros((len(items), *shape_3d))
+    for i, p in enumerate(items):
         if not isinstance(p, dict) or "image" not in p or "world" not in p:
-            raise PairsFileError(f"{source}: pair {i} must have 'image' and 'world'")
-        l2[i] = _num_array(p["image"], (2, 2), f"{source}: pair {i} 'image'")
-        l3[i] = _num_array(p["world"], (2, 3), f"{source}: pair {i} 'world'")
-    points = d.get("points", [])
-    if points is None:
-        points = []
-    if not isinstance(points, list):
-        raise PairsFileError(f"{source}: 'points' must be a list")
-    p2 = np.zeros((len(points), 2))
-    p3 = np.zeros((len(points), 3))
-    for i, p in enumerate(points):
-        if not isinstance(p, dict) or "image" not in p or "world" not in p:
-            raise PairsFileError(f"{source}: point {i} must have 'image' and 'world'")
-        p2[i] = _num_array(p["image"], (2,), f"{source}: point {i} 'image'")
-        p3[i] = _num_array(p["world"], (3,), f"{source}: point {i} 'world'")
-    return PairsFile(w, h, l2, l3, K, path, p2, p3)
+            raise PairsFileError(f"{source}: {what} {i} must have 'image' and 'world'")
+        a2[i] = _num_array(p["image"], shape_2d, f"{source}: {what} {i} 'image'")
+        a3[i] = _num_array(p["world"], shape_3d, f"{source}: {what} {i} 'world'")
+    return a2, a3
 
 
 def load_pairs(path) -> PairsFile:

@@ -118,8 +118,28 @@ def random_problem(rng: np.random.Generator, n: int, sigma: float = 1.0, kind: s
     R = random_rotation(rng)
     C = rng.uniform(-10.0, 10.0, size=3)
     t = -R @ C
-    # scene structure in the camera frame
-    plane = None
+    segs_c = _segments(rng, K, n, kind, min_px)  # (n, 2, 3) camera frame
+
+    lines_3d = (segs_c.reshape(-1, 3) - t) @ R  # X = Rᵀ (x_c - t)
+    lines_3d = lines_3d.reshape(n, 2, 3)
+    lines_2d = np.empty((n, 2, 2))
+    for i, (A, B) in enumerate(segs_c):
+        s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
+        lines_2d[i, 0] = _proj_c(K, A + s0 * (B - A))
+        lines_2d[i, 1] = _proj_c(K, A + s1 * (B - A))
+    lines_2d += rng.normal(scale=sigma, size=lines_2d.shape)
+    inliers = _make_wrong_pairs(rng, K, R, t, lines_2d, lines_3d, outlier_ratio, sigma, min_px)
+
+    pts_c = np.array([_backproject(K, _random_pixel(rng, K), rng.uniform(8, 25)) for _ in range(n_points)])
+    points_3d = ((pts_c - t) @ R) if n_points else np.zeros((0, 3))
+    points_2d = (project_points(R, t, K, points_3d) + rng.normal(scale=sigma, size=(n_points, 2))
+                 if n_points else np.zeros((0, 2)))
+    return Problem(lines_2d, lines_3d, K, R, t, inliers, kind, sigma, points_2d, points_3d)
+
+
+def _segments(rng: np.random.Generator, K: Intrinsics, n: int, kind: str, min_px: float) -> np.ndarray:
+    """n camera-frame segments (n, 2, 3) with the structure of ``kind``."""
+    plane = families = None
     if kind.startswith("coplanar"):
         # a plane crossing the optical axis at 12–20 m, tilted up to 60° away from facing the camera
         tilt = np.radians(rng.uniform(0.0, 60.0))
@@ -133,48 +153,36 @@ def random_problem(rng: np.random.Generator, n: int, sigma: float = 1.0, kind: s
     elif kind in ("parallel3", "parallel2"):
         Rw = random_rotation(rng)
         families = [Rw[:, i] for i in range(3 if kind == "parallel3" else 2)]
-    else:
-        families = None
-
-    segs_c = []
+    segs = []
     for i in range(n):
         if kind == "general":
-            segs_c.append(_segment_general(rng, K, min_px))
+            segs.append(_segment_general(rng, K, min_px))
         elif kind == "coplanar":
             ang = rng.uniform(0, np.pi)
-            segs_c.append(_segment_along(rng, K, min_px, np.cos(ang) * e1 + np.sin(ang) * e2, plane))
+            segs.append(_segment_along(rng, K, min_px, np.cos(ang) * e1 + np.sin(ang) * e2, plane))
         else:
-            segs_c.append(_segment_along(rng, K, min_px, families[i % len(families)], plane))
-    segs_c = np.array(segs_c)  # (n, 2, 3) camera frame
+            segs.append(_segment_along(rng, K, min_px, families[i % len(families)], plane))
+    return np.array(segs)
 
-    lines_3d = (segs_c.reshape(-1, 3) - t) @ R  # X = Rᵀ (x_c - t)
-    lines_3d = lines_3d.reshape(n, 2, 3)
-    lines_2d = np.empty((n, 2, 2))
-    for i, (A, B) in enumerate(segs_c):
-        s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
-        lines_2d[i, 0] = _proj_c(K, A + s0 * (B - A))
-        lines_2d[i, 1] = _proj_c(K, A + s1 * (B - A))
-    lines_2d += rng.normal(scale=sigma, size=lines_2d.shape)
 
+def _make_wrong_pairs(rng: np.random.Generator, K: Intrinsics, R: np.ndarray, t: np.ndarray, lines_2d: np.ndarray,
+                      lines_3d: np.ndarray, outlier_ratio: float, sigma: float, min_px: float) -> np.ndarray:
+    """Replace ``round(outlier_ratio · n)`` image lines (in place) by other edges of the scene; the inlier mask."""
+    n = len(lines_2d)
     inliers = np.ones(n, dtype=bool)
     n_out = int(round(outlier_ratio * n))
-    if n_out:
-        idx = rng.choice(n, size=n_out, replace=False)
-        for i in idx:
-            # a wrong pair: the image line belongs to some other edge of the scene
-            while True:
-                A, B = _segment_general(rng, K, min_px)
-                uv = np.array([_proj_c(K, A), _proj_c(K, B)]) + rng.normal(scale=sigma, size=(2, 2))
-                proj = project_points(R, t, K, lines_3d[i])
-                l = np.cross(np.append(uv[0], 1.0), np.append(uv[1], 1.0))
-                l /= np.linalg.norm(l[:2])
-                if np.min(np.abs(proj @ l[:2] + l[2])) > 20.0:
-                    lines_2d[i] = uv
-                    break
-            inliers[i] = False
-
-    pts_c = np.array([_backproject(K, _random_pixel(rng, K), rng.uniform(8, 25)) for _ in range(n_points)])
-    points_3d = ((pts_c - t) @ R) if n_points else np.zeros((0, 3))
-    points_2d = (project_points(R, t, K, points_3d) + rng.normal(scale=sigma, size=(n_points, 2))
-                 if n_points else np.zeros((0, 2)))
-    return Problem(lines_2d, lines_3d, K, R, t, inliers, kind, sigma, points_2d, points_3d)
+    if not n_out:
+        return inliers
+    for i in rng.choice(n, size=n_out, replace=False):
+        # a wrong pair: the image line belongs to some other edge of the scene
+        while True:
+            A, B = _segment_general(rng, K, min_px)
+            uv = np.array([_proj_c(K, A), _proj_c(K, B)]) + rng.normal(scale=sigma, size=(2, 2))
+            proj = project_points(R, t, K, lines_3d[i])
+            l = np.cross(np.append(uv[0], 1.0), np.append(uv[1], 1.0))
+            l /= np.linalg.norm(l[:2])
+            if np.min(np.abs(proj @ l[:2] + l[2])) > 20.0:
+                lines_2d[i] = uv
+                break
+        inliers[i] = False
+    return inliers
