@@ -70,17 +70,20 @@ def dlt_pose_batch(normals: np.ndarray, lines_3d: np.ndarray) -> tuple[np.ndarra
     M = P[:, :, :3] / s
     tau = P[:, :, 3] - np.einsum("bij,bj->bi", M, mu[:, 0])
     nr = np.linalg.norm(M, axis=2)
-    g = 0.5 * (nr[:, 0] + nr[:, 1]) / np.maximum(nr[:, 2], 1e-300)
-    scale = np.stack([1 / g, 1 / g, np.ones(B)], axis=1)
-    M = M * scale[:, :, None]
-    tau = tau * scale
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):   # degenerate samples: dropped here
+        g = 0.5 * (nr[:, 0] + nr[:, 1]) / nr[:, 2]
+        scale = np.stack([1 / g, 1 / g, np.ones(B)], axis=1)
+        M = M * scale[:, :, None]
+        tau = tau * scale
+    ok = np.isfinite(g) & (g > 0) & np.isfinite(M).all(axis=(1, 2)) & np.isfinite(tau).all(axis=1)
+    M, tau, g = M[ok], tau[ok], g[ok]
     sgn = np.sign(np.linalg.det(M))
     M, tau = M * sgn[:, None, None], tau * sgn[:, None]
     U, sv, Vt2 = np.linalg.svd(M)
     dfix = np.sign(np.linalg.det(U @ Vt2))
     U[:, :, 2] *= dfix[:, None]
     R = U @ Vt2
-    with np.errstate(invalid="ignore", divide="ignore"):  # degenerate samples: dropped below
+    with np.errstate(invalid="ignore", divide="ignore"):
         t = tau / sv.mean(axis=1)[:, None]
-    ok = np.isfinite(g) & (g > 0) & np.all(np.isfinite(R), axis=(1, 2))
+    ok = np.isfinite(t).all(axis=1)
     return R[ok], t[ok], g[ok]

@@ -29,6 +29,7 @@ to ``min_lambda``, then tenfold per rejection; an accepted one lowers it tenfold
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -71,7 +72,8 @@ def levenberg_marquardt(problem, x, options: LMOptions | None = None) -> LMResul
         x, r, cost = trial.x, trial.r, trial.cost
         lam = lam / 10.0 if lam > o.min_lambda else 0.0
         # the decrease still to come ≈ this step's decrease × the contraction of the error per step
-        contraction = max(abs(decrease / trial.predicted - 1.0), decrease / max(cost, 1e-300))
+        contraction = max(abs(decrease - trial.predicted) / max(abs(trial.predicted), 1e-300),
+                          decrease / max(cost, 1e-300))
         if decrease * contraction <= o.decrease_tol * cost:
             stop = "decrease"
             break
@@ -101,12 +103,12 @@ def _damped_step(problem, x, g: np.ndarray, H: np.ndarray, cost: float, lam: flo
             continue
         H_inv = None if lam else A_inv
         delta = -(A_inv @ g)
-        moved = float(delta @ H @ delta)                      # ‖J δ‖²
+        moved = float(delta @ H @ delta)                      # ‖J δ‖² (NaN or inf: no usable step)
         if moved <= o.gradient_tol ** 2 * 2.0 * cost:
             return _Trial("gradient", lam, H_inv)
         if moved <= o.step_tol ** 2:
             return _Trial("step", lam, H_inv)
-        x_new = problem.step(x, delta)
+        x_new = problem.step(x, delta) if math.isfinite(moved) else None
         if x_new is not None:
             r = problem.residuals(x_new)
             cost_new = 0.5 * float(r @ r)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .types import Intrinsics, InvalidInputError, PairsFileError
+from .types import MAX_MAGNITUDE, Intrinsics, InvalidInputError, PairsFileError
 
 FORMAT = "linepose-pairs/1"
 
@@ -41,14 +41,20 @@ class PairsFile:
 
 
 def _num_array(value, shape, where: str) -> np.ndarray:
+    """``value`` as a float array of ``shape``: JSON numbers (not strings or booleans), finite, within range."""
     try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise PairsFileError(f"{where}: expected numbers of shape {shape}") from None
-    if a.shape != shape:
-        raise PairsFileError(f"{where}: expected shape {shape}, got {a.shape}")
+        raw = np.array(value)
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raw = np.array(None)
+    if raw.dtype.kind not in "iuf":      # strings, booleans, nulls, objects, integers beyond 64 bits
+        raise PairsFileError(f"{where}: expected numbers of shape {shape}")
+    if raw.shape != shape:
+        raise PairsFileError(f"{where}: expected shape {shape}, got {raw.shape}")
+    a = raw.astype(float)
     if not np.all(np.isfinite(a)):
         raise PairsFileError(f"{where}: NaN or infinite value")
+    if np.abs(a).max() > MAX_MAGNITUDE:
+        raise PairsFileError(f"{where}: values beyond ±{MAX_MAGNITUDE:g} are not supported")
     return a
 
 
@@ -72,11 +78,13 @@ def _image(img, source: str) -> tuple[int, int, str | None]:
         raise PairsFileError(f"{source}: missing 'image' object with width and height")
     try:
         w, h = img["width"], img["height"]
-        if isinstance(w, bool) or isinstance(h, bool) or int(w) != w or int(h) != h or w <= 0 or h <= 0:
+        if isinstance(w, bool) or isinstance(h, bool) or int(w) != w or int(h) != h or not (
+                0 < w <= MAX_MAGNITUDE and 0 < h <= MAX_MAGNITUDE):
             raise ValueError
         w, h = int(w), int(h)
-    except (KeyError, TypeError, ValueError):
-        raise PairsFileError(f"{source}: image width and height must be positive integers") from None
+    except (KeyError, TypeError, ValueError, OverflowError):
+        raise PairsFileError(f"{source}: image width and height must be positive integers "
+                             f"(at most {MAX_MAGNITUDE:g})") from None
     path = img.get("path")
     if path is not None and not isinstance(path, str):
         raise PairsFileError(f"{source}: image path must be a string")
@@ -90,10 +98,17 @@ def _intrinsics(k, w: int, h: int, source: str) -> Intrinsics | None:
     if not isinstance(k, dict) or "fx" not in k:
         raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
     try:
-        vals = {key: (None if k.get(key) is None else float(k[key])) for key in ("fx", "fy", "cx", "cy")}
+        vals = {key: (None if k.get(key) is None else _number(k[key])) for key in ("fx", "fy", "cx", "cy")}
         return Intrinsics(width=w, height=h, **vals)
-    except (TypeError, ValueError, InvalidInputError) as exc:
+    except (TypeError, ValueError, OverflowError, InvalidInputError) as exc:
         raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
+
+
+def _number(v) -> float:
+    """A JSON number (not a string or a boolean) as a float."""
+    if isinstance(v, (bool, str)):
+        raise TypeError(f"{v!r} is not a number")
+    return float(v)
 
 
 def _pairs(items, shape_2d: tuple, shape_3d: tuple, key: str, what: str, source: str
@@ -123,6 +138,8 @@ def load_pairs(path) -> PairsFile:
         d = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{c} is not allowed")))
     except ValueError as exc:
         raise PairsFileError(f"{p.name}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise PairsFileError(f"{p.name}: not valid JSON (nested too deeply)") from None
     return pairs_from_dict(d, p.name)
 
 

@@ -8,6 +8,8 @@ every candidate is refined with the focal length free. Inliers as in :mod:`solve
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .candidate import Candidate, Hypothesis, RobustFit
@@ -94,7 +96,7 @@ def _sample(D: SolveData, K: Intrinsics, thr: float, k: int, gen, opts: SolveOpt
     hyps: list[Hypothesis] = []
     drawn = 0
     needed = max_samples
-    log_fail = np.log(1.0 - opts.ransac_confidence)
+    log_fail = math.log1p(-opts.ransac_confidence)
     while drawn < min(needed, max_samples):
         B = opts.ransac_batch
         R, t, f = gen(D, K, rng, B)
@@ -109,9 +111,9 @@ def _sample(D: SolveData, K: Intrinsics, thr: float, k: int, gen, opts: SolveOpt
         w = max(w, float(hyps[0].inliers.mean()))
         if w >= 1.0:
             break
-        if w > 0:
-            p = w ** k
-            needed = int(np.ceil(log_fail / np.log(1.0 - p))) if p < 1 else 0
+        if w > 0:   # samples for one all-inlier draw with the confidence: log(1 − confidence) / log(1 − w^k)
+            log_miss = math.log1p(-(w ** k))
+            needed = min(math.ceil(log_fail / log_miss), max_samples) if log_miss < 0.0 else max_samples
     return hyps, w
 
 

@@ -84,12 +84,17 @@ def solve_seed(l2: np.ndarray, l3: np.ndarray, K: Intrinsics, initial, opts: Sol
     it = 0
     for it in range(1, opts.seed_max_iterations + 1):
         F, J = seed_residuals(x, l3, ne)
+        if not (np.isfinite(F).all() and np.isfinite(J).all()):
+            break      # the centre on a 3D line or a degenerate image line: F is undefined there
         delta = np.linalg.lstsq(J, -F, rcond=None)[0]
         if not np.all(np.isfinite(delta)):
             break
         x = x + delta
         if float(np.max(np.abs(delta))) < opts.seed_tolerance:
             break
+    if not np.isfinite(x).all():
+        raise InvalidInputError('method="seed" diverged from the initial pose (the camera position overflowed); '
+                                "try a closer initial pose or the default method")
     Rcw = rotation_from_opk(*x[3:])
     R = Rcw.T
     t = -R @ x[:3]

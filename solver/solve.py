@@ -27,9 +27,16 @@ from .refine import RefineResult, refine_rows
 from .starts import linear_starts, p3l_starts
 from .trim import trim
 from .types import CheiralityError, DegenerateConfigurationError, Intrinsics, PoseResult, SolveOptions
-from .validate import check_counts, check_degenerate, check_initial, check_inputs, check_method, check_threshold
-
-_DEFAULTS = SolveOptions()
+from .validate import (
+    check_counts,
+    check_degenerate,
+    check_flag,
+    check_initial,
+    check_inputs,
+    check_method,
+    check_options,
+    check_threshold,
+)
 
 
 def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool = True,
@@ -53,8 +60,9 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     ------
     InvalidInputError, TooFewPairsError, DegenerateConfigurationError, CheiralityError (all SolverError).
     """
-    opts = options or _DEFAULTS
+    opts = check_options(options)
     check_method(method)
+    robust, estimate_focal = check_flag(robust, "robust"), check_flag(estimate_focal, "estimate_focal")
     thr = check_threshold(threshold_px, opts.threshold_px)
     l2, l3, p2, p3 = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
     initial = check_initial(initial)
@@ -178,7 +186,7 @@ def _fits_all(D: SolveData, r: np.ndarray, thr: float) -> bool:
 def _extent(D: SolveData) -> float:
     """The largest coordinate difference of the segment endpoints from the first one (m)."""
     X = D.lines_3d.reshape(-1, 3)
-    return float(np.abs(X - X[0]).max()) or 1.0
+    return (float(np.abs(X - X[0]).max()) if len(X) else 0.0) or 1.0
 
 
 def _result(D: SolveData, fit: RefineResult, r: np.ndarray, robust_fit: RobustFit | None, iters: int, label: str,

@@ -10,9 +10,14 @@ Conventions (the same everywhere in solver/):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+#: the largest magnitude of a coordinate (px or m), image size, focal length or principal point the solver accepts:
+#: every square and sum it forms then stays far inside the range of a double, and no photo or scene needs more
+MAX_MAGNITUDE = 1e12
 
 
 class SolverError(Exception):
@@ -59,14 +64,16 @@ class Intrinsics:
             fy = fx if self.fy is None else float(self.fy)
             cx = w / 2.0 if self.cx is None else float(self.cx)
             cy = h / 2.0 if self.cy is None else float(self.cy)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:
             raise InvalidInputError(f"intrinsics must be numbers: {exc}") from None
-        if w <= 0 or h <= 0:
-            raise InvalidInputError(f"image size must be positive, got {w}x{h}")
-        if not (np.isfinite(fx) and np.isfinite(fy) and fx > 0 and fy > 0):
+        if not (0 < w <= MAX_MAGNITUDE and 0 < h <= MAX_MAGNITUDE):
+            raise InvalidInputError(f"image size must be positive (and at most {MAX_MAGNITUDE:g}), got {w}x{h}")
+        if not (math.isfinite(fx) and math.isfinite(fy) and fx > 0 and fy > 0):
             raise InvalidInputError(f"focal length must be positive and finite, got fx={fx}, fy={fy}")
-        if not (np.isfinite(cx) and np.isfinite(cy)):
-            raise InvalidInputError(f"principal point must be finite, got ({cx}, {cy})")
+        if max(fx, fy) > MAX_MAGNITUDE:
+            raise InvalidInputError(f"focal length must be at most {MAX_MAGNITUDE:g} px, got fx={fx}, fy={fy}")
+        if not (abs(cx) <= MAX_MAGNITUDE and abs(cy) <= MAX_MAGNITUDE):
+            raise InvalidInputError(f"principal point must be finite (within ±{MAX_MAGNITUDE:g} px), got ({cx}, {cy})")
         object.__setattr__(self, "width", w)
         object.__setattr__(self, "height", h)
         object.__setattr__(self, "fx", fx)
@@ -91,7 +98,10 @@ class Intrinsics:
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """Tuning of the default method; the defaults are what ``solve_pose`` uses."""
+    """Tuning of the default method; the defaults are what ``solve_pose`` uses.
+
+    Checked when made: InvalidInputError names a field of the wrong type or out of range.
+    """
 
     threshold_px: float = 4.0          #: inlier threshold (RMS endpoint-to-line distance of a pair), px
     max_lm_iterations: int = 50        #: Levenberg–Marquardt iteration cap
@@ -101,6 +111,30 @@ class SolveOptions:
     seed: int = 0                      #: seed of each randomised stage (P3L triples, RANSAC): deterministic results
     seed_max_iterations: int = 20000   #: iteration cap of ``method="seed"`` (the paper's order)
     seed_tolerance: float = 1e-10      #: ``method="seed"`` stops when max |Δ| falls below this
+
+    def __post_init__(self) -> None:
+        _check_real(self, "threshold_px", lambda v: 0.0 < v <= MAX_MAGNITUDE, f"in (0, {MAX_MAGNITUDE:g}]")
+        _check_real(self, "ransac_confidence", lambda v: 0.0 < v < 1.0, "in (0, 1)")
+        _check_real(self, "seed_tolerance", lambda v: 0.0 <= v < math.inf, "finite and ≥ 0")
+        for name, lo, hi in (("max_lm_iterations", 1, 10_000), ("ransac_max_samples", 0, 1_000_000),
+                             ("ransac_batch", 1, 10_000), ("seed", 0, None), ("seed_max_iterations", 1, 10_000_000)):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, (bool, np.bool_)) or v < lo or \
+                    (hi is not None and v > hi):
+                raise InvalidInputError(f"SolveOptions.{name} must be an integer in [{lo}, {hi or '∞'}], got {v!r}")
+            object.__setattr__(self, name, int(v))
+
+
+def _check_real(opts: SolveOptions, name: str, ok, want: str) -> None:
+    """Set ``opts.name`` to its float value, or InvalidInputError when it is no real number or ``ok`` fails."""
+    v = getattr(opts, name)
+    try:
+        f = float(v) if not isinstance(v, (bool, str, bytes)) else math.nan
+    except (TypeError, ValueError, OverflowError):
+        f = math.nan
+    if not ok(f):      # False for NaN
+        raise InvalidInputError(f"SolveOptions.{name} must be a number {want}, got {v!r}")
+    object.__setattr__(opts, name, f)
 
 
 @dataclass(frozen=True)

@@ -8,29 +8,41 @@ from typing import NamedTuple
 import numpy as np
 
 from .data import SolveData
-from .types import DegenerateConfigurationError, Intrinsics, InvalidInputError, TooFewPairsError
+from .types import (
+    MAX_MAGNITUDE,
+    DegenerateConfigurationError,
+    Intrinsics,
+    InvalidInputError,
+    SolveOptions,
+    TooFewPairsError,
+)
 
 METHODS = ("auto", "seed")
+_DEFAULT_OPTIONS = SolveOptions()
 
 
 def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
     """``x`` as a float array of shape (N, *shape_tail), or InvalidInputError naming what is wrong."""
+    want = ", ".join(map(str, shape_tail))
     try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be numeric, shape (N, {', '.join(map(str, shape_tail))})") from None
+        a = np.asarray(x)
+        if a.dtype.kind == "c":
+            raise TypeError
+        a = a.astype(float, copy=False)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(f"{name} must be real numbers of shape (N, {want})") from None
     if a.size == 0:
         a = a.reshape((0, *shape_tail))
     if a.ndim != 1 + len(shape_tail) or a.shape[1:] != shape_tail:
-        want = ", ".join(map(str, shape_tail))
         raise InvalidInputError(f"{name} must have shape (N, {want}), got {a.shape}")
-    if np.isfinite(a).all():
+    if (np.abs(a) <= MAX_MAGNITUDE).all():        # False for NaN and inf too
         return a
-    bad = ~np.isfinite(a.reshape(len(a), int(np.prod(shape_tail)))).all(axis=1)
-    if np.any(bad):
+    bad = ~np.isfinite(a.reshape(len(a), -1)).all(axis=1)
+    if bad.any():
         raise InvalidInputError(f"{name} has NaN or infinite values in {int(bad.sum())} entries "
                                 f"(first at index {int(np.argmax(bad))})")
-    return a
+    raise InvalidInputError(f"{name} has values beyond ±{MAX_MAGNITUDE:g}: coordinates that large are not "
+                            "supported (express them in a nearer frame or in other units)")
 
 
 class Checked(NamedTuple):
@@ -43,18 +55,36 @@ class Checked(NamedTuple):
 
 
 def check_method(method) -> None:
-    if method not in METHODS:
+    if not (isinstance(method, str) and method in METHODS):
         raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
+
+
+def check_flag(value, name: str) -> bool:
+    """A yes/no argument: a bool (or 0 / 1)."""
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, (int, np.integer)) and value in (0, 1)):
+        return bool(value)
+    raise InvalidInputError(f"{name} must be True or False, got {value!r}")
+
+
+def check_options(options) -> SolveOptions:
+    """``options`` (default: ``SolveOptions()``), which must be a SolveOptions (checked when it was made)."""
+    if options is None:
+        return _DEFAULT_OPTIONS
+    if not isinstance(options, SolveOptions):
+        raise InvalidInputError(f"options must be a solver.SolveOptions, got {type(options).__name__}")
+    return options
 
 
 def check_threshold(threshold_px, default: float) -> float:
     """The inlier threshold (px): ``threshold_px``, or ``default`` when it is None."""
+    if threshold_px is None:
+        return default
     try:
-        thr = default if threshold_px is None else float(threshold_px)
-    except (TypeError, ValueError):
+        thr = math.nan if isinstance(threshold_px, (bool, str, bytes)) else float(threshold_px)
+    except (TypeError, ValueError, OverflowError):
         raise InvalidInputError(f"threshold_px must be a number, got {threshold_px!r}") from None
-    if not math.isfinite(thr) or thr <= 0:
-        raise InvalidInputError(f"threshold_px must be positive, got {threshold_px}")
+    if not 0.0 < thr <= MAX_MAGNITUDE:
+        raise InvalidInputError(f"threshold_px must be positive (and at most {MAX_MAGNITUDE:g}), got {threshold_px}")
     return thr
 
 
@@ -63,14 +93,19 @@ def check_initial(initial) -> tuple[np.ndarray, np.ndarray] | None:
     if initial is None:
         return None
     try:
-        R0 = np.asarray(initial[0], dtype=float).reshape(3, 3)
-        t0 = np.asarray(initial[1], dtype=float).reshape(3)
-    except (TypeError, ValueError, IndexError):
-        raise InvalidInputError("initial must be a pair (R (3, 3), t (3,))") from None
-    if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(t0))):
+        R0, t0 = initial
+        if np.iscomplexobj(R0) or np.iscomplexobj(t0):
+            raise TypeError
+        R0 = np.asarray(R0, dtype=float).reshape(3, 3)
+        t0 = np.asarray(t0, dtype=float).reshape(3)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError("initial must be a pair (R (3, 3), t (3,)) of real numbers") from None
+    if not (np.isfinite(R0).all() and np.isfinite(t0).all()):
         raise InvalidInputError("initial pose has NaN or infinite values")
     if abs(np.linalg.det(R0) - 1.0) > 1e-3 or np.max(np.abs(R0 @ R0.T - np.eye(3))) > 1e-3:
         raise InvalidInputError("initial rotation is not a rotation matrix")
+    if np.abs(t0).max() > MAX_MAGNITUDE:
+        raise InvalidInputError(f"initial translation is beyond ±{MAX_MAGNITUDE:g}")
     return R0, t0
 
 

@@ -103,3 +103,32 @@ def test_cheirality_error_when_only_a_pose_behind_fits():
 def test_all_errors_are_solver_errors():
     for cls in (InvalidInputError, TooFewPairsError, DegenerateConfigurationError, CheiralityError):
         assert issubclass(cls, SolverError)
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200, 1e13])
+def test_extreme_scales_are_invalid_input_not_a_crash(pb, scale):
+    """World coordinates ×1e200 raised OverflowError; now every scale the solver cannot handle is named."""
+    with pytest.raises(InvalidInputError, match="beyond|zero length"):
+        solve_pose(pb.lines_2d, pb.lines_3d * scale, K)
+    with pytest.raises(InvalidInputError, match="beyond|zero length"):
+        solve_pose(pb.lines_2d * scale, pb.lines_3d, K)
+
+
+def test_bad_options_flags_and_initial_are_invalid_input(pb):
+    from solver import SolveOptions
+    for kw in ({"max_lm_iterations": 0}, {"ransac_batch": 0}, {"ransac_confidence": 1.0}, {"seed": -1},
+               {"threshold_px": "4"}, {"seed_max_iterations": 2.5}):
+        with pytest.raises(InvalidInputError, match="SolveOptions." + next(iter(kw))):
+            SolveOptions(**kw)
+    with pytest.raises(InvalidInputError, match="options must be"):
+        solve_pose(pb.lines_2d, pb.lines_3d, K, options={"seed": 1})
+    with pytest.raises(InvalidInputError, match="robust must be True or False"):
+        solve_pose(pb.lines_2d, pb.lines_3d, K, robust=np.array([1, 2]))
+    with pytest.raises(InvalidInputError, match="initial must be a pair"):
+        solve_pose(pb.lines_2d, pb.lines_3d, K, initial={"R": pb.R, "t": pb.t})
+    with pytest.raises(InvalidInputError, match="threshold_px must be a number"):
+        solve_pose(pb.lines_2d, pb.lines_3d, K, threshold_px=10 ** 400)
+    with pytest.raises(InvalidInputError, match="method must be"):
+        solve_pose(pb.lines_2d, pb.lines_3d, K, method=np.array(["auto", "seed"]))
+    with pytest.raises(InvalidInputError, match="real numbers"):
+        solve_pose(pb.lines_2d + 1j, pb.lines_3d, K)
