@@ -14,6 +14,12 @@ the strongest inlier per 1-px bin along the segment (continuity beats a few stro
 iteratively re-weighted (Tukey) total-least-squares line fit. The drawn endpoints are projected onto that line,
 so the user's extent is kept. If there is no clear edge (too few edge points, not covering enough of the segment,
 too large a jump or turn) the segment is returned as drawn, with the reason.
+
+Curvature (:func:`bow_test`): a straight edge seen through a lens that is not pinhole curves. The edge points near
+the fitted line are fitted with a quadratic offset along it; when its sagitta stands out from the fit's noise the
+result says the edge bows (``SnapResult.bow``), which the solve report repeats: the pose of a pinhole camera
+cannot fit such lines (see :func:`edge_bow` for a line already drawn, :func:`bow_test` for any points along a
+line, e.g. a line's samples).
 """
 
 from __future__ import annotations
@@ -22,7 +28,35 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ("SnapResult", "array_from_pixels", "clear_cache", "image_array", "refine_segment", "snap_on_image")
+__all__ = ("Bow", "SnapResult", "array_from_pixels", "bow_test", "bow_text", "clear_cache", "edge_bow",
+           "image_array", "refine_segment", "snap_on_image")
+
+
+@dataclass(frozen=True)
+class Bow:
+    """How far points along a line curve away from a straight line (:func:`bow_test`).
+
+    sagitta_px: largest offset of the fitted parabola from its chord (at the middle of the points' extent), px,
+    signed along ``normal``. sigma_px: 1-σ uncertainty of ``sagitta_px``. noise_px: RMS distance of the points
+    from the parabola. length_px: extent of the points along the line. n: points used. middle: (x, y) the
+    chord's middle; normal: (nx, ny) unit normal of the chord. significant: a curve, not noise (see
+    :func:`bow_test`).
+    """
+
+    sagitta_px: float
+    sigma_px: float
+    noise_px: float
+    length_px: float
+    n: int
+    significant: bool
+    middle: tuple = (0.0, 0.0)
+    normal: tuple = (0.0, 1.0)
+
+    def outward(self, centre) -> bool:
+        """True if the middle of the line bulges away from ``centre`` (x, y) (barrel distortion does that),
+        False if towards it (pincushion)."""
+        away = (self.middle[0] - centre[0]) * self.normal[0] + (self.middle[1] - centre[1]) * self.normal[1]
+        return away * self.sagitta_px > 0
 
 
 @dataclass(frozen=True)
@@ -33,6 +67,7 @@ class SnapResult:
     snapped: whether an edge was found and used. reason: a short readable explanation.
     fit_rms_px: RMS distance of the inlier edge points from the fitted line (0 when not snapped).
     n_points: number of inlier edge points used. shift_px: (2,) distance each endpoint moved.
+    bow: the edge points' curvature along the fitted line (:class:`Bow`; ``reason`` mentions a significant one).
     """
 
     p1: np.ndarray
@@ -42,6 +77,7 @@ class SnapResult:
     fit_rms_px: float = 0.0
     n_points: int = 0
     shift_px: tuple = (0.0, 0.0)
+    bow: Bow | None = None      # curvature of the edge points along the line (None: not enough points)
 
 
 def _gauss_kernel(sigma: float) -> np.ndarray:
@@ -234,22 +270,152 @@ def _irls_line(pts, mag, c, dd):
     return c, dd
 
 
-def _kept(p1, p2, reason):
+# --- curvature of the points along a line -----------------------------------------------------------------
+
+MIN_BOW_PX = 0.35       # smallest sagitta called a bow (px)
+MIN_BOW_SIGMAS = 4.0    # ... and it must exceed this many standard deviations of its estimate
+_BOW_BAND_PX = 3.0      # edge points within this distance of a snapped line count for its bow
+_EDGE_CORR_PX = 2.5     # edge points closer than this along the line share their noise (σ ≈ 1 px smoothing)
+_END_TRIM_PX = 3.0      # edge points this close to a line's ends are left out of its bow
+
+
+def _irls_quadratic(A, r, rounds=10):
+    """Tukey-weighted least squares of ``r`` (M,) on the columns of ``A`` (M, 3). Returns (coefficients (3,),
+    inlier mask (M,)) or None when fewer than 5 points keep a weight."""
+    w = np.ones(len(r))
+    coef = None
+    for _ in range(rounds):
+        sw = np.sqrt(w)
+        coef = np.linalg.lstsq(A * sw[:, None], r * sw, rcond=None)[0]
+        res = r - A @ coef
+        k = 4.685 * max(1.4826 * float(np.median(np.abs(res[w > 0]))), 0.05)
+        w_new = np.where(np.abs(res) < k, (1.0 - (res / k) ** 2) ** 2, 0.0)
+        if np.count_nonzero(w_new) < 5:
+            return None
+        done = np.allclose(w_new, w, atol=1e-6)
+        w = w_new
+        if done:
+            break
+    inl = w > 0
+    coef = np.linalg.lstsq(A[inl], r[inl], rcond=None)[0]
+    return coef, inl
+
+
+LENS_BOW_MAX = 0.15     # the most a lens bends a line of length L in a frame of diagonal D: sagitta <= this·L²/D
+
+
+def bow_test(points, *, frame_diagonal_px: float | None = None, min_sagitta_px: float = MIN_BOW_PX,
+             min_sigmas: float = MIN_BOW_SIGMAS, corr_px: float = 0.0) -> Bow | None:
+    """Do points along one line curve away from a straight line (a bow) beyond their noise, as a lens bends it?
+
+    points: (M, 2) pixels along the line, any order (edge points of the snapper, or a line's samples).
+    The points are expressed along their total-least-squares line (t) and across it (r), and
+    r = a + b·u + c·u² is fitted with Tukey weights (u = t scaled to [-1, 1] over the points' extent): the
+    parabola's sagitta over its chord is -c, its 1-σ uncertainty comes from the residual noise and the design.
+    ``corr_px``: spacing along the line below which neighbouring points share their noise (the snapper's edge
+    points, smoothed at σ ≈ 1 px: 2.5); the uncertainty is raised by sqrt(corr_px / spacing) for denser points.
+
+    The bow is ``significant`` when the sagitta is at least ``min_sagitta_px`` and ``min_sigmas`` σ, the points
+    follow the parabola piece by piece (not steps or bumps) and, given the photo's ``frame_diagonal_px`` D, the
+    line is not bent more than a lens bends one: radial distortion k1 moves a line at normalised distance a
+    from the centre into a parabola of sagitta |k1|·a·L²/(4f) ≤ |k1|·D·L²/(8f²), under LENS_BOW_MAX·L²/D for
+    |k1| ≤ 0.6 at f ≥ 0.7·D (a 70° diagonal field) — a sharper bend is an edge that is not straight.
+    Returns None for fewer than 5 usable points or an extent under 2 px.
+    """
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    P = P[np.all(np.isfinite(P), axis=1)]
+    if len(P) < 5:
+        return None
+    c, d = _tls_line(P, np.ones(len(P)))
+    n = np.array([-d[1], d[0]])
+    t, r = (P - c) @ d, (P - c) @ n
+    t0, t1 = float(t.min()), float(t.max())
+    half = 0.5 * (t1 - t0)
+    if half < 1.0:
+        return None
+    u = (t - 0.5 * (t0 + t1)) / half
+    A = np.stack([np.ones_like(u), u, u * u], axis=1)
+    fit = _irls_quadratic(A, r)
+    if fit is None:
+        return None
+    coef, inl = fit
+    m = int(inl.sum())
+    res = r[inl] - A[inl] @ coef
+    noise = float(np.sqrt(np.sum(res ** 2) / max(m - 3, 1)))
+    spacing = (t1 - t0) / max(m - 1, 1)
+    sigma = _coef_sigma(A[inl], noise, 2) * float(np.sqrt(max(1.0, corr_px / max(spacing, 1e-9))))
+    sag = -float(coef[2])
+    length = t1 - t0
+    plausible = frame_diagonal_px is None or abs(sag) <= LENS_BOW_MAX * length ** 2 / frame_diagonal_px
+    significant = (abs(sag) >= min_sagitta_px and abs(sag) >= min_sigmas * sigma and plausible
+                   and _parabolic(u[inl], r[inl], coef, sag))
+    # the chord of the parabola: its middle lies at u = 0, offset a + c from the TLS line
+    mid = c + (0.5 * (t0 + t1)) * d + (coef[0] + coef[2]) * n
+    return Bow(sag, sigma, noise, length, m, bool(significant), (float(mid[0]), float(mid[1])),
+               (float(n[0]), float(n[1])))
+
+
+def _coef_sigma(A, noise, k) -> float:
+    """1-σ of the least-squares coefficient ``k`` of design ``A`` (M, K) for residual noise ``noise``."""
+    return noise * float(np.sqrt(max(np.linalg.pinv(A.T @ A)[k, k], 0.0)))
+
+
+def _parabolic(u, r, coef, sag) -> bool:
+    """True if the offsets ``r`` (M,) along ``u`` (M,) in [-1, 1] follow the fitted parabola ``coef`` piece by
+    piece: the median residual of each sixth of the extent stays within a third of the sagitta (plus its noise).
+    Radial lens distortion bends a straight line into a nearly exact parabola (k1 alone: exactly); clutter along
+    an edge (colour changes beside it, crossing lines) shifts it in steps and bumps instead."""
+    res = r - (coef[0] + coef[1] * u + coef[2] * u * u)
+    noise = 1.4826 * float(np.median(np.abs(res)))
+    for lo in np.linspace(-1.0, 1.0, 7)[:-1]:
+        q = res[(u >= lo - 1e-9) & (u <= lo + 1.0 / 3.0 + 1e-9)]
+        if len(q) < 3:
+            return False
+        if abs(float(np.median(q))) > abs(sag) / 3.0 + 2.0 * noise / np.sqrt(len(q)):
+            return False
+    return True
+
+
+def _bow_near_line(pts, c, dd, p1, p2, band_px, diagonal):
+    """:func:`bow_test` of the edge points ``pts`` (M,2) within ``band_px`` of the line (c, dd) and between the
+    projections of p1 and p2 on it (None if too few), in a photo of diagonal ``diagonal`` px."""
+    nn = np.array([-dd[1], dd[0]])
+    t = (pts - c) @ dd
+    ta, tb = sorted(((p1 - c) @ dd, (p2 - c) @ dd))
+    # a few px off each end: corners, where other edges join, bend the smoothed edge
+    sel = (np.abs((pts - c) @ nn) <= band_px) & (t >= ta + _END_TRIM_PX) & (t <= tb - _END_TRIM_PX)
+    if np.count_nonzero(sel) < 8:
+        return None
+    return bow_test(pts[sel], frame_diagonal_px=diagonal, corr_px=_EDGE_CORR_PX)
+
+
+def bow_text(bow: Bow | None) -> str:
+    """The words for a significant bow ("" otherwise), as the snap and solve reports put it."""
+    if bow is None or not bow.significant:
+        return ""
+    return f"the edge bows {abs(bow.sagitta_px):.1f} px (lens distortion?)"
+
+
+def _kept(p1, p2, reason, bow=None):
     """The segment as drawn, not snapped, with the reason."""
-    return SnapResult(p1.copy(), p2.copy(), False, reason)
+    return SnapResult(p1.copy(), p2.copy(), False, reason, bow=bow)
 
 
-def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, max_angle_deg):
+def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, max_angle_deg, bow):
     """The drawn endpoints projected onto the fitted line (c, dd), unless too little of the segment is supported
-    by inlier edge points or the line turns or jumps too far: then the segment as drawn, with the reason."""
+    by inlier edge points or the line turns or jumps too far: then the segment as drawn, with the reason. The
+    result carries ``bow``, the edge points' curvature along the line (a curved edge may fail the coverage)."""
     nn = np.array([-dd[1], dd[0]])
     r = (pts - c) @ nn
     inl = np.abs(r) <= _INLIER_TOL_PX
     n_in = int(inl.sum())
+    curved = bow_text(bow)
     # coverage of the segment by inlier edge points, in 1-px bins along the drawn segment
     coverage = np.unique(tbin[inl]).size / nb
     if n_in < 5 or coverage < min_coverage:
-        return _kept(p1, p2, f"edge covers only {coverage:.0%} of the segment")
+        if curved:
+            return _kept(p1, p2, f"{curved}: a straight line fits only {coverage:.0%} of it", bow)
+        return _kept(p1, p2, f"edge covers only {coverage:.0%} of the segment", bow)
     if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
         return _kept(p1, p2, "nearest edge turns too far from the drawn segment")
     q1 = c + ((p1 - c) @ dd) * dd
@@ -258,8 +424,8 @@ def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, ma
     if max(sh) > search_px + 1.0:
         return _kept(p1, p2, "nearest edge is too far from the drawn segment")
     fit_rms = float(np.sqrt(np.mean(r[inl] ** 2)))
-    return SnapResult(q1, q2, True, f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)",
-                      fit_rms, n_in, sh)
+    reason = f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)" + (f"; {curved}" if curved else "")
+    return SnapResult(q1, q2, True, reason, fit_rms, n_in, sh, bow)
 
 
 def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
@@ -306,15 +472,21 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
     nb = max(1, int(np.ceil(length)))
     tbin = np.clip(np.floor(t).astype(int), 0, nb - 1)
     mid = p1 + 0.5 * v
+    diagonal = float(np.hypot(*gray.shape[:2]))
     best, best_score, scores, offsets = _ransac_edge(pts, near, tbin, nb, d, length, mid, max_angle_deg)
     if best is None:
         return keep("no straight edge along the segment")
     if _is_ambiguous(best, best_score, scores, offsets, mid, ambiguity):
+        # a curved edge has straight lines at several offsets that fit parts of it
+        bow = _bow_near_line(pts, *best, p1, p2, _BOW_BAND_PX, diagonal)
+        if bow is not None and bow.significant:
+            return _kept(p1, p2, f"{bow_text(bow)}: no single straight edge fits it", bow)
         return keep("two similar edges nearby (ambiguous)")
     line = _irls_line(pts, mag, *best)
     if line is None:
         return keep("no straight edge along the segment")
-    return _checked_result(pts, tbin, nb, *line, p1, p2, d, search_px, min_coverage, max_angle_deg)
+    bow = _bow_near_line(pts, *line, p1, p2, _BOW_BAND_PX, diagonal)
+    return _checked_result(pts, tbin, nb, *line, p1, p2, d, search_px, min_coverage, max_angle_deg, bow)
 
 
 # --- bpy Image wrapper (duck-typed: no bpy import needed) -------------------------------------------------
@@ -362,3 +534,25 @@ def clear_cache() -> None:
 def snap_on_image(image, p1, p2, **kw) -> SnapResult:
     """:func:`refine_segment` on a bpy Image (pixels read once, cached)."""
     return refine_segment(image_array(image), p1, p2, **kw)
+
+
+def edge_bow(image: np.ndarray, p1, p2, *, band_px: float = 4.0, sigma: float = 1.0,
+             min_contrast: float = 0.04) -> Bow | None:
+    """The :func:`bow_test` of the image edge along a line already drawn (or snapped) from ``p1`` to ``p2``.
+
+    image: (H, W) gray or (H, W, C) colour float array, row 0 = top. The edge points within ``band_px`` of the
+    segment whose gradient is nearly perpendicular to it are tested. None when there are too few of them.
+    """
+    img = np.asarray(image)
+    p1 = np.asarray(p1, dtype=np.float64).reshape(2)
+    p2 = np.asarray(p2, dtype=np.float64).reshape(2)
+    v = p2 - p1
+    length = float(np.hypot(*v))
+    if not np.isfinite(length) or length < 6.0:
+        return None
+    d = v / length
+    n = np.array([-d[1], d[0]])
+    found = _candidate_edge_points(img, p1, p2, d, n, length, band_px, sigma, min_contrast, 12.0)
+    if found is None or len(found[0]) < 8:
+        return None
+    return _bow_near_line(found[0], p1, d, p1, p2, band_px, float(np.hypot(*img.shape[:2])))
