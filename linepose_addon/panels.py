@@ -1,11 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The "LinePose" sidebar tab, in the Image Editor and in the 3D Viewport (the same panels in both).
 
-Photo (selector, image, intrinsics) · Lines (line tool, snapping, 2D / 3D line lists) · Pairs (UIList with
-residual and inlier mark, pair / reorder / disable / remove) · Point Pairs (under Pairs: photo point ↔ world
-point, enable, residual, inlier mark, add from vertex / remove) · Solve (live mode, result with σ) · Camera
-(create / update, look through) · Texture (only if the texture operators are registered) · Import / Export.
-Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in the tooltip.
+Photo (selector, image; Intrinsics closed under it) · Lines (line tool, snapping, counts; the 2D and 3D line
+lists closed under it) · Pairs (pair buttons and a short list with residual and inlier mark; Point Pairs closed
+under it) · Solve (live mode, result with σ, a warning when paired lines bow on the photo) · Camera & Texture
+(create / update, look through, project, bake) · Import / Export (closed). The rarely needed parts are closed
+sub-panels and the lists are short (LIST_ROWS), so the sidebar stays short and the mouse wheel mostly scrolls
+the sidebar rather than a list (a list takes the wheel only while the pointer is over it and it has more items
+than rows). Buttons whose operator cannot run are drawn disabled; Blender shows the operator's poll message in
+the tooltip. The Draw Lines button is pressed (and enabled: a click stops the tool) while the line tool runs.
 
 Each section is a function of a :class:`Ui` (layout, settings, photo, which editor); ``_SECTIONS`` makes one
 panel of it in each editor. The Draw Lines button reads the running tool from ``linetool.state``.
@@ -15,9 +18,12 @@ from dataclasses import dataclass
 
 import bpy
 
+from .linetool.photo import bowed_lines
 from .linetool.state import STATE
 from .overlay.common import pair_maps, point_label
 from .properties import LinePoseError, active_photo, photo_intrinsics
+
+LIST_ROWS = 3            # rows of every list (photos 2): short, so the sidebar scrolls rather than the lists
 
 
 def _op_registered(idname):
@@ -117,7 +123,8 @@ def _no_photo(layout):
 def draw_photo(ui):
     layout, settings, photo = ui.layout, ui.settings, ui.photo
     row = layout.row()
-    row.template_list("LINEPOSE_UL_photos", "", settings, "photos", settings, "active_photo_index", rows=2)
+    row.template_list("LINEPOSE_UL_photos", "", settings, "photos", settings, "active_photo_index", rows=2,
+                      maxrows=LIST_ROWS)
     col = row.column(align=True)
     col.operator("linepose.add_photo", text="", icon='ADD')
     col.operator("linepose.add_photo_from_image", text="", icon='IMAGE_DATA')
@@ -157,25 +164,31 @@ def draw_lines(ui):
     layout, settings, photo = ui.layout, ui.settings, ui.photo
     row = layout.row(align=True)
     if ui.in_image_editor:
-        row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=STATE["running"],
-                     text="Drawing (Esc)" if STATE["running"] else "Draw Lines")
+        running = STATE["running"]
+        row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=running,
+                     text="Drawing (Esc)" if running else "Draw Lines")
     else:
         row.label(text="Draw 2D lines in the Image Editor", icon='INFO')
     row.prop(settings, "snap_edges", text="Snap", toggle=True, icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
-    layout.label(text=f"2D lines ({len(photo.lines_2d)})")
-    row = layout.row()
-    row.template_list("LINEPOSE_UL_lines_2d", "", photo, "lines_2d", photo, "active_line_2d_index", rows=2)
+    layout.operator("linepose.add_lines_3d", text=f"Add 3D Lines from Selection ({len(photo.lines_3d)})",
+                    icon='EDGESEL')
+
+
+def draw_lines_2d(ui):
+    photo = ui.photo
+    row = ui.layout.row()
+    row.template_list("LINEPOSE_UL_lines_2d", "", photo, "lines_2d", photo, "active_line_2d_index",
+                      rows=LIST_ROWS, maxrows=LIST_ROWS)
     col = row.column(align=True)
     col.operator("linepose.remove_line_2d", text="", icon='REMOVE')
     col.operator("linepose.snap_line_2d", text="", icon='SNAP_ON')
-    layout.operator("linepose.add_lines_3d", text=f"Add 3D Lines from Selection ({len(photo.lines_3d)})",
-                    icon='EDGESEL')
 
 
 def draw_lines_3d(ui):
     photo = ui.photo
     row = ui.layout.row()
-    row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index", rows=2)
+    row.template_list("LINEPOSE_UL_lines_3d", "", photo, "lines_3d", photo, "active_line_3d_index",
+                      rows=LIST_ROWS, maxrows=LIST_ROWS)
     col = row.column(align=True)
     col.operator("linepose.remove_line_3d", text="", icon='REMOVE')
 
@@ -188,7 +201,8 @@ def draw_pairs(ui):
     n_on = sum(1 for p in photo.pairs if p.enabled)
     layout.label(text=f"Pairs: {len(photo.pairs)} ({n_on} enabled)")
     row = layout.row()
-    row.template_list("LINEPOSE_UL_pairs", "", photo, "pairs", photo, "active_pair_index", rows=4)
+    row.template_list("LINEPOSE_UL_pairs", "", photo, "pairs", photo, "active_pair_index", rows=LIST_ROWS,
+                      maxrows=LIST_ROWS)
     col = row.column(align=True)
     col.operator("linepose.unpair", text="", icon='REMOVE')
     col.separator()
@@ -204,7 +218,8 @@ def draw_points(ui):
     n_on = sum(1 for p in photo.points if p.enabled)
     layout.label(text=f"Point pairs: {len(photo.points)} ({n_on} enabled)")
     row = layout.row()
-    row.template_list("LINEPOSE_UL_points", "", photo, "points", photo, "active_point_index", rows=3)
+    row.template_list("LINEPOSE_UL_points", "", photo, "points", photo, "active_point_index", rows=LIST_ROWS,
+                      maxrows=LIST_ROWS)
     col = row.column(align=True)
     col.operator("linepose.remove_point_pair", text="", icon='REMOVE')
     i = photo.active_point_index
@@ -238,6 +253,13 @@ def draw_solve(ui):
         box.label(text=f"focal {photo.solved_fx:.1f} px  σ {photo.std_focal:.2f} px")
     else:
         box.label(text=f"focal {photo.solved_fx:.1f} px (fixed)")
+    bowed = bowed_lines(photo, compute=False)     # what the last Solve found (drawing never computes it)
+    if bowed:
+        worst = max(abs(b.sagitta_px) for _n, b in bowed)
+        col = box.column(align=True)
+        col.alert = True
+        col.label(text=f"{len(bowed)} paired line(s) bow up to {worst:.1f} px", icon='ERROR')
+        col.label(text="The lens distorts: the pose may be off")
 
 
 def draw_camera(ui):
@@ -278,13 +300,26 @@ _SECTIONS = (
     ("photo", "Photo", draw_photo, False, None),
     ("intrinsics", "Intrinsics", draw_intrinsics, True, "photo"),
     ("lines", "Lines", draw_lines, False, None),
+    ("lines_2d", "2D Lines", draw_lines_2d, True, "lines"),
     ("lines_3d", "3D Lines", draw_lines_3d, True, "lines"),
     ("pairs", "Pairs", draw_pairs, False, None),
-    ("points", "Point Pairs", draw_points, False, "pairs"),
+    ("points", "Point Pairs", draw_points, True, "pairs"),
     ("solve", "Solve", draw_solve, False, None),
     ("camera", "Camera & Texture", draw_camera, False, None),
     ("io", "Import / Export", draw_io, True, None),
 )
+
+
+#: the sub-panels whose header shows how many items their list holds (at its right end, also when closed)
+_COUNTED = {"lines_2d": "lines_2d", "lines_3d": "lines_3d", "points": "points"}
+
+
+def _header_count(collection):
+    def draw_header_preset(self, context):
+        photo = active_photo(context)
+        if photo is not None:
+            self.layout.label(text=str(len(getattr(photo, collection))))
+    return draw_header_preset
 
 
 def _make_panels():
@@ -298,6 +333,8 @@ def _make_panels():
                 "draw": _panel_draw(fn, sid not in ("photo", "io")),
                 "poll": classmethod(lambda cls, context: getattr(context.scene, "linepose", None) is not None),
             }
+            if sid in _COUNTED:
+                attrs["draw_header_preset"] = _header_count(_COUNTED[sid])
             if closed:
                 attrs["bl_options"] = {'DEFAULT_CLOSED'}
             if parent:

@@ -18,6 +18,7 @@ None            not the tool's: the event passes through (zoom, pan, sidebar, ot
 
 While dragging (:func:`drag_action`): ``cancel`` (Esc / right-click), ``move``, ``release`` (left button up),
 ``navigate`` (wheel, middle mouse, trackpad: they pass through) or ``swallow`` (anything else is ignored).
+:data:`HINTS` is what the status bar shows while the tool runs.
 """
 
 MOVES = frozenset({'MOUSEMOVE', 'INBETWEEN_MOUSEMOVE'})
@@ -63,7 +64,17 @@ def drag_action(event) -> str:
     return "swallow"
 
 
-#: the status bar while the tool runs
-STATUS = ("LinePose: drag to draw a line · drag an end or point to move it (Shift: new line) · click to select · "
-          "Ctrl+click: point pair with the selected vertex · X delete · Ctrl+Z undo · wheel/MMB zoom & pan · "
-          "Esc / right-click to leave")
+#: the status bar while the tool runs, as Blender's modal tools show it: (what, icons of the keys) per action,
+#: drawn as icons and short words so the report banner and the progress of jobs keep their place beside it
+#: (icon names that exist from Blender 4.2 on)
+HINTS = (
+    ("Draw / move end", ("MOUSE_LMB_DRAG",)),
+    ("New line", ("EVENT_SHIFT", "MOUSE_LMB_DRAG")),
+    ("Select", ("MOUSE_LMB",)),
+    ("Point pair", ("EVENT_CTRL", "MOUSE_LMB")),
+    ("Delete", ("EVENT_X",)),
+    ("Undo", ("EVENT_CTRL", "EVENT_Z")),
+    ("Pan", ("MOUSE_MMB",)),
+    ("Leave", ("EVENT_ESC", "MOUSE_RMB")),
+)
+

@@ -4,6 +4,7 @@
 Hit tests map the photo's lines and point markers into region pixels (:mod:`.hit` decides); selection makes one
 item the only selected and active one; deleting, adding and moving points, solving go through
 :mod:`linepose_addon.headless`. :func:`snapshot` / :func:`restore` are what the tool's :mod:`.history` holds.
+:func:`bowed_lines` says which paired lines curve on the photo (the solve report and the Solve panel).
 """
 
 from ...solver import SolverError
@@ -166,6 +167,72 @@ def live_solve(scene, photo):
     except (SolverError, LinePoseError, ValueError) as exc:
         return str(exc)
     return ""
+
+
+# --- lines that curve on the photo ---------------------------------------------------------------------------
+
+_BOWS = {}             # (image name, size, line ends) -> snapping.Bow | None: values, not object identities
+_BOWS_MAX = 2048
+
+
+def _has_lens_distortion(photo) -> bool:
+    """True once the photo's lens has distortion coefficients (issue 10: ``k1..k3`` typed or applied, or
+    ``solved_k1..k3`` estimated by the last solve): its straight lines are then expected to curve on the photo
+    (the check would need the undistorted points)."""
+    names = ("k1", "k2", "k3") + (("solved_k1", "solved_k2", "solved_k3") if getattr(photo, "solved", False) else ())
+    return any(abs(getattr(photo, k, 0.0)) > 0.0 for k in names)
+
+
+def line_bow(photo, line, compute=True):
+    """The :class:`snapping.Bow` of the photo edge along the 2D ``line`` (None: no edge points there, or not
+    computed yet when ``compute`` is False). Cached by the image and the line's ends."""
+    img = photo.image
+    key = (img.name_full, tuple(img.size), tuple(round(v, 3) for v in (*line.p1, *line.p2)))
+    if key in _BOWS or not compute:
+        return _BOWS.get(key)
+    try:
+        bow = snapping.edge_bow(snapping.image_array(img), tuple(line.p1), tuple(line.p2))
+    except ValueError:              # the image has no pixels
+        bow = None
+    if len(_BOWS) >= _BOWS_MAX:
+        _BOWS.pop(next(iter(_BOWS)))
+    _BOWS[key] = bow
+    return bow
+
+
+def bowed_lines(photo, compute=True):
+    """[(pair number, Bow)] of the enabled pairs whose 2D line bows on the photo (a significant
+    :func:`snapping.bow_test`: the lens is not pinhole there), largest bow first. Empty when the photo has no
+    image or its lens already has distortion coefficients. ``compute`` False: only lines already checked."""
+    if photo.image is None or photo.image.size[0] <= 0 or _has_lens_distortion(photo):
+        return []
+    lines = {ln.uid: ln for ln in photo.lines_2d}
+    out = []
+    for i, pair in enumerate(photo.pairs):
+        line = lines.get(pair.line_2d_uid)
+        if not pair.enabled or line is None:
+            continue
+        bow = line_bow(photo, line, compute)
+        if bow is not None and bow.significant:
+            out.append((i + 1, bow))
+    return sorted(out, key=lambda nb: -abs(nb[1].sagitta_px))
+
+
+def bow_advice(bowed, can_estimate: bool) -> str:
+    """The solve report's words for :func:`bowed_lines` ("" if none). ``can_estimate``: the photo can estimate
+    its lens distortion (issue 10)."""
+    if not bowed:
+        return ""
+    numbers = ", ".join(str(n) for n, _b in sorted(bowed)[:6]) + (" …" if len(bowed) > 6 else "")
+    worst = max(abs(b.sagitta_px) for _n, b in bowed)
+    what = f"pair{'s' if len(bowed) > 1 else ''} {numbers}: the photo's edge bows by up to {worst:.1f} px"
+    if can_estimate:
+        return f"{what} — the lens distorts: estimate its distortion and solve again"
+    return f"{what} — the lens distorts and a pinhole camera cannot follow it: expect the pose to be off"
+
+
+def clear_bows() -> None:
+    _BOWS.clear()
 
 
 # --- snapshots for the tool's history -----------------------------------------------------------------------

@@ -3,7 +3,7 @@
 
 import bpy
 
-from .. import headless
+from .. import editors, headless
 from ..camera import apply_intrinsics, solved_intrinsics
 from . import USER_ERRORS, poll_photo, report_error
 
@@ -32,7 +32,8 @@ class LINEPOSE_OT_create_camera(bpy.types.Operator):
 
 
 class LINEPOSE_OT_look_through(bpy.types.Operator):
-    """Make the photo's camera the scene camera (with the photo's render size) and look through it"""
+    """Make the photo's camera the scene camera (with the photo's render size) and look through it in the
+    window's 3D Viewports, framed"""
 
     bl_idname = "linepose.look_through"
     bl_label = "Look Through Camera"
@@ -55,9 +56,13 @@ class LINEPOSE_OT_look_through(bpy.types.Operator):
             except USER_ERRORS as exc:
                 return report_error(self, exc)
         scene.camera = cam
-        space = getattr(context, "space_data", None)
-        if space is not None and space.type == 'VIEW_3D' and space.region_3d is not None:
-            space.region_3d.view_perspective = 'CAMERA'
+        n = editors.look_through(context, cam)
+        if n:
+            views = "the 3D Viewport" if n == 1 else f"{n} 3D Viewports"
+            self.report({'INFO'}, f"Looking through '{cam.name}' in {views}")
+        else:
+            self.report({'WARNING'}, f"'{cam.name}' is the scene camera, but no 3D Viewport is open to look "
+                                     "through it: open one and press Numpad 0")
         return {'FINISHED'}
 
 

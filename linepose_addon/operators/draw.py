@@ -12,7 +12,11 @@
   redo (Blender's undo in Object Mode; the tool's own history while a mesh is in Edit Mode, see
   :mod:`linepose_addon.linetool.history`);
 - wheel, middle mouse, Ctrl/Shift + wheel, trackpad, the sidebar and other areas keep working (events pass through);
-- Esc or right-click leaves the tool.
+- Esc or right-click leaves the tool, and so does a click on its button (Drawing) in the sidebar.
+
+While it runs, the status bar shows its keys as Blender's own modal tools do (icons and short words,
+``linetool.keys.HINTS``) and keeps the report banner and the progress of jobs beside them: reports of the tool and
+of anything clicked meanwhile (Solve, Bake) stay visible. The tool's last message is also drawn on the photo.
 
 Endpoints are stored in photo pixels (top-left origin, y down, pixel centres at +0.5), independent of zoom and
 pan: region pixels <-> Image Editor view space (UV 0..1, v up) through ``region.view2d``, then
@@ -29,7 +33,7 @@ The operator keeps the current mode and the history and passes each event to the
 
 import bpy
 
-from .. import snapping
+from .. import editors, snapping
 from ..linetool import keys, state
 from ..linetool.history import History
 from ..linetool.photo import delete_line, hit_test, hit_test_point, live_solve, restore, snap_line, snapshot
@@ -53,8 +57,38 @@ def _photo_and_size(context):
     return photo, (w, h)
 
 
+def draw_status_bar(header, _context):
+    """The status bar while the tool runs: its keys (``keys.HINTS``), then what Blender's status bar always
+    shows (the report banner, the progress of jobs, the scene statistics) — as bl_ui's STATUSBAR_HT_header."""
+    layout = header.layout
+    row = layout.row(align=True)
+    for what, icons in keys.HINTS:
+        for icon in icons[:-1]:
+            row.label(text="", icon=icon)
+        row.label(text=what, icon=icons[-1])
+        row.separator(factor=1.5)
+    layout.separator_spacer()
+    layout.template_reports_banner()
+    layout.template_running_jobs()
+    layout.separator_spacer()
+    layout.template_status_info()
+
+
+def show_hints(workspace) -> None:
+    """The tool's keys in the status bar (``WorkSpace.status_text_set`` with a draw function, Blender 4.2+)."""
+    workspace.status_text_set(draw_status_bar)
+
+
+def hide_hints(workspace) -> None:
+    """Blender's own status bar back."""
+    workspace.status_text_set(None)
+
+
+_wake = []   # the timer that makes the running tool see a stop request at once
+
+
 class LINEPOSE_OT_draw_lines(bpy.types.Operator):
-    """Draw and edit 2D lines on the photo in the Image Editor"""
+    """Draw and edit 2D lines on the photo in the Image Editor (click again, Esc or right-click to stop)"""
 
     bl_idname = "linepose.draw_lines"
     bl_label = "Draw Lines"
@@ -62,6 +96,8 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        if STATE["running"]:
+            return True              # the button stops the tool (it shows as pressed while the tool runs)
         if context.area is None or context.area.type != 'IMAGE_EDITOR':
             cls.poll_message_set("Use it in an Image Editor")
             return False
@@ -71,29 +107,37 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         if photo.image.size[0] <= 0:
             cls.poll_message_set("The active photo's image cannot be read (missing on disk?)")
             return False
-        if STATE["running"]:
-            cls.poll_message_set("The line tool is already running")
-            return False
         return True
 
     def invoke(self, context, event):
+        if STATE["running"]:
+            return self._request_stop(context)
         photo = active_photo(context)
-        space = context.space_data
-        if space.image != photo.image:
-            space.image = photo.image
+        if context.space_data.image != photo.image:
+            editors.show_photo(context, photo)
         self.mode = draw_modes.IDLE
         self._history = History(snapshot(photo))
         state.start()
-        context.workspace.status_text_set(keys.STATUS)
+        show_hints(context.workspace)
         context.window_manager.modal_handler_add(self)
         redraw(context)
         return {'RUNNING_MODAL'}
 
+    @staticmethod
+    def _request_stop(context):
+        """The button was clicked while the tool runs: ask it to stop (a timer event reaches it at once)."""
+        state.request_stop()
+        if not _wake and context.window is not None:
+            _wake.append(context.window_manager.event_timer_add(0.02, window=context.window))
+        return {'CANCELLED'}
+
     def modal(self, context, event):
         photo, size = _photo_and_size(context)
-        if photo is None:
+        if photo is None or STATE["stop"]:
             self.finish(context)
-            return {'CANCELLED'}
+            return {'FINISHED'} if photo is not None else {'CANCELLED'}
+        if event.type == 'TIMER':
+            return {'PASS_THROUGH'}
         return self.mode.handle(self, context, event, photo, size)
 
     def cancel(self, context):
@@ -119,9 +163,11 @@ class LINEPOSE_OT_draw_lines(bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def finish(self, context):
-        """The tool ends (Esc, right-click, no photo left, or Blender cancels it)."""
+        """The tool ends (Esc, right-click, its button, no photo left, or Blender cancels it)."""
         state.stop()
-        context.workspace.status_text_set(None)
+        while _wake:
+            context.window_manager.event_timer_remove(_wake.pop())
+        hide_hints(context.workspace)
         redraw(context)
 
 
@@ -164,4 +210,9 @@ CLASSES = (LINEPOSE_OT_draw_lines, LINEPOSE_OT_snap_line_2d)
 
 
 def unregister():
+    if STATE["running"]:          # Blender's status bar back even if the tool could not finish itself
+        try:
+            hide_hints(bpy.context.workspace)
+        except AttributeError:
+            pass
     state.stop()

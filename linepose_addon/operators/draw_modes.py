@@ -152,7 +152,6 @@ class Idle:
             msg = f"Point pair not added: {exc}"
             state.say(msg)
             tool.report({'WARNING'}, msg)
-            context.workspace.status_text_set(msg + "   ·   " + keys.STATUS)
             redraw(context)
             return RUNNING
         pt = photo.points[i]
@@ -160,7 +159,6 @@ class Idle:
         msg = f"point pair P{i + 1} at ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ {pt.source} vertex"
         state.say(msg)
         tool.report({'INFO'}, msg)
-        context.workspace.status_text_set(keys.STATUS)
         if pt.enabled:
             _solve_if_live(context.scene, photo)
         tool.changed(photo, "LinePose: add point pair")

@@ -4,7 +4,7 @@
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
-from .. import headless
+from .. import editors, headless
 from . import USER_ERRORS, poll_photo, report_error
 
 
@@ -41,9 +41,12 @@ class LINEPOSE_OT_add_photo(bpy.types.Operator):
         return {'FINISHED'}
 
     def _report_added(self, photo):
+        """Show the new photo in the Image Editors (framed) and say what was added and where it shows."""
         w, h = photo.image.size
         extra = f", EXIF focal {photo.exif_focal_mm:g} mm" if photo.exif_focal_mm > 0 else ""
-        self.report({'INFO'}, f"Added photo '{photo.name}' ({w}x{h}{extra})")
+        shown = editors.show_photo(bpy.context, photo)
+        where = "" if shown else "; open an Image Editor to draw lines on it"
+        self.report({'INFO'}, f"Added photo '{photo.name}' ({w}x{h}{extra}){where}")
 
 
 def _default_image_name(context):

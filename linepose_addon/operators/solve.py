@@ -5,6 +5,7 @@ import bpy
 from bpy.props import BoolProperty
 
 from .. import headless
+from ..linetool.photo import bow_advice, bowed_lines
 from . import USER_ERRORS, has_enabled_pairs, poll_photo, report_error
 
 
@@ -34,7 +35,10 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
             headless.create_or_update_camera(scene, photo)
         n = len(res.inliers) + len(res.point_inliers)   # photo.n_inliers counts lines + points
         focal = f", f {res.intrinsics.fx:.1f} px" if photo.estimate_focal else ""
-        self.report({'INFO'}, f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}")
+        msg = f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}"
+        # a small RMS does not tell a curved lens: the lines' own edges do (issue 14)
+        advice = bow_advice(bowed_lines(photo), hasattr(photo, "estimate_distortion"))
+        self.report({'WARNING'} if advice else {'INFO'}, f"{msg}; {advice}" if advice else msg)
         return {'FINISHED'}
 
 

@@ -22,11 +22,12 @@ def _safe(fn):
 @persistent
 def _on_load_post(*_args):
     from .. import snapping
-    from ..linetool import state
+    from ..linetool import photo, state
     from . import timing
 
     state.reset()
     snapping.clear_cache()
+    photo.clear_bows()
     timing.reset()
 
 

@@ -139,11 +139,15 @@ def test_state_is_one_record_for_tool_panels_and_overlay(lt):
     assert lt.draw.STATE is st.STATE and lt.panels.STATE is st.STATE
     st.start()
     assert st.STATE == {"running": True, "hover_uid": None, "hover_end": None, "hover_point": None,
-                        "last_snap": ""}
+                        "last_snap": "", "stop": False}
     assert st.set_hover(3, 1, None) and not st.set_hover(3, 1, None)
     st.say("line 3 snapped")
+    st.request_stop()                      # the tool's button clicked again: the tool ends at its next event
+    assert st.STATE["stop"] is True and st.STATE["running"] is True
     st.stop()
-    assert not st.STATE["running"] and st.STATE["hover_uid"] is None
+    assert not st.STATE["running"] and st.STATE["hover_uid"] is None and st.STATE["stop"] is False
+    st.request_stop()                      # no tool running: nothing to stop
+    assert st.STATE["stop"] is False
     assert st.STATE["last_snap"] == "line 3 snapped"          # the last message stays until a file load
     st.reset()
     assert st.STATE["last_snap"] == ""

@@ -287,10 +287,15 @@ def test_move_pair_up_down(linepose, scene, mods):
 def test_panels_in_both_editors(linepose, mods):
     import bpy
 
+    closed = {"intrinsics", "lines_2d", "lines_3d", "points", "io"}      # the rarely needed parts start closed
+    parents = {"intrinsics": "photo", "lines_2d": "lines", "lines_3d": "lines", "points": "pairs"}
     for tag in ("image", "view3d"):
-        for sid in ("photo", "intrinsics", "lines", "lines_3d", "pairs", "solve", "camera", "io"):
+        for sid in ("photo", "intrinsics", "lines", "lines_2d", "lines_3d", "pairs", "points", "solve", "camera",
+                    "io"):
             cls = getattr(bpy.types, f"LINEPOSE_PT_{tag}_{sid}")
             assert cls.bl_category == "LinePose"
+            assert ('DEFAULT_CLOSED' in getattr(cls, "bl_options", set())) == (sid in closed), sid
+            assert getattr(cls, "bl_parent_id", "") == (f"LINEPOSE_PT_{tag}_{parents[sid]}" if sid in parents else "")
     panels = mods["panels"]
     assert panels._op_registered("linepose.solve")
     assert not panels._op_registered("linepose.no_such_operator")
