@@ -23,6 +23,7 @@ MODULES = (
     "operators.camera_ops",
     "operators.io",
     "operators.texture",
+    "operators.progress",
     "overlay",
     "operators.draw",
     "operators.ui_ops",

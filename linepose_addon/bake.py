@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
+from .jobs import BlenderJob, Progress, run_inline
 from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
-from .texture.common import DEPTH_PREFIX, BakeError, ProjectionOptions
+from .texture.common import BakeError, ProjectionOptions
 from .texture.materials import new_node_material
-from .texture.nodes import blend_nodes, build_views
+from .texture.nodes import blend_nodes, iter_build_views, remove_unused_groups
 from .texture.uv import ensure_uv_map, smart_uv_project, uv_island_mask
 from .texture.views import PhotoView, check_view
 
@@ -32,6 +33,7 @@ __all__ = [
     "BakeOptions",
     "BakeResult",
     "bake_photos",
+    "bake_steps",
     "ensure_uv_map",
     "save_linear_png",
     "smart_uv_project",
@@ -256,9 +258,9 @@ def _bake_target(size: int) -> bpy.types.Image:
     return target
 
 
-def _cycles_bake(scene, obj, mat, uv_map: str, opt: BakeOptions) -> None:
-    """One Cycles CPU EMIT bake of ``obj`` with ``mat`` in every slot into ``uv_map`` (the caller's ``_State``
-    puts every setting touched here back)."""
+def _prepare_cycles(scene, obj, mat, uv_map: str, opt: BakeOptions) -> BlenderJob:
+    """The settings of one Cycles CPU EMIT bake of ``obj`` with ``mat`` in every slot into ``uv_map`` (the
+    caller's ``_State`` puts every setting touched here back); returns the bake operator to run."""
     scene.render.engine = 'CYCLES'
     scene.cycles.device = 'CPU'
     scene.cycles.samples = max(1, int(opt.samples))
@@ -282,23 +284,35 @@ def _cycles_bake(scene, obj, mat, uv_map: str, opt: BakeOptions) -> None:
         o.select_set(o == obj)
     vl.objects.active = obj
     obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
+    return BlenderJob("object.bake", dict(type='EMIT', margin=int(opt.margin), margin_type='EXTEND',
+                                          use_clear=True, target='IMAGE_TEXTURES', uv_layer=uv_map),
+                      job_type='OBJECT_BAKE', done_handler="object_bake_complete",
+                      cancel_handler="object_bake_cancel")
+
+
+def _cycles_steps(scene, obj, groups, uv_map: str, opt: BakeOptions):
+    """The Cycles bake of the blended ``groups`` into a temporary float target (a job's steps, see
+    :func:`bake_steps`); returns (pixels (size·size·4,) float32, the target, still to be removed). Everything
+    the bake set is put back, also when it fails or is cancelled (then the target is removed too)."""
+    size = int(opt.size)
+    target = _bake_target(size)
+    mat = _bake_material(groups, target)
+    state = _State(scene, obj)
     try:
-        bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
-                            target='IMAGE_TEXTURES', uv_layer=uv_map)
-    except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
-        raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
-
-
-def _remove_unused_groups(groups) -> None:
-    """Remove the projection groups (and their depth images) nothing else uses any more."""
-    for ng in groups:
-        if ng.users == 0:
-            for n in ng.nodes:
-                img = getattr(n, "image", None)
-                if img is not None and img.name.startswith(DEPTH_PREFIX) and img.users <= 1:
-                    n.image = None
-                    bpy.data.images.remove(img)
-            bpy.data.node_groups.remove(ng)
+        try:
+            yield _prepare_cycles(scene, obj, mat, uv_map, opt)
+        except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
+            raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
+        yield Progress(0.85, "writing images")
+        px = np.empty(size * size * 4, dtype=np.float32)
+        target.pixels.foreach_get(px)
+    except BaseException:
+        bpy.data.images.remove(target)
+        raise
+    finally:
+        state.restore()
+        bpy.data.materials.remove(mat)
+    return px, target
 
 
 def _save_texture(scene, target, px: np.ndarray, out_path: str) -> bpy.types.Image:
@@ -325,42 +339,34 @@ def _save_mask(covered: np.ndarray, mask_path: str | None) -> str | None:
     return mask_path
 
 
-def _no_progress(_fraction, _message) -> None:
-    return None
+def bake_steps(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None):
+    """:func:`bake_photos` as a job (:mod:`linepose_addon.jobs`): a Progress before each photo's depth map, the
+    Cycles bake as a BlenderJob (Blender's own job in the UI), the writing; returns the BakeResult.
 
-
-def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
-                progress=None) -> BakeResult:
-    """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
-
-    ``progress(fraction, message)`` is called along the way if given. BakeError / ProjectionError for bad
-    input, raised before anything is changed.
+    BakeError / ProjectionError for bad input, raised before anything is changed. Failing or cancelled
+    (JobCancelled) at any step, it puts everything back (also a UV map Smart UV Project made for it) and leaves
+    no file, image, material or node group behind.
     """
     opt = options or BakeOptions()
     t0 = time.perf_counter()
     _check(obj, views, out_path, opt)
-    progress = progress or _no_progress
+    had_uv = set(obj.data.uv_layers.keys())
     uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
     size = int(opt.size)
-
-    progress(0.05, "depth maps")
-    groups = build_views(views, opt.projection)
-    progress(0.3, "baking")
-    target = _bake_target(size)
-    mat = _bake_material(groups, target)
-    state = _State(scene, obj)
+    groups = []
     try:
-        _cycles_bake(scene, obj, mat, uv_map, opt)
-        progress(0.85, "writing images")
-        px = np.empty(size * size * 4, dtype=np.float32)
-        target.pixels.foreach_get(px)
+        building = iter_build_views(views, opt.projection)
+        for i, view in enumerate(views):
+            yield Progress(0.05 + 0.25 * i / len(views), f"depth map {i + 1}/{len(views)} ({view.name})")
+            groups.append(next(building))
+        yield Progress(0.3, "baking")
+        px, target = yield from _cycles_steps(scene, obj, groups, uv_map, opt)
     except BaseException:
-        bpy.data.images.remove(target)
+        if uv_map not in had_uv and obj.data.uv_layers.get(uv_map) is not None:
+            obj.data.uv_layers.remove(obj.data.uv_layers[uv_map])
         raise
     finally:
-        state.restore()
-        bpy.data.materials.remove(mat)
-        _remove_unused_groups(groups)
+        remove_unused_groups(groups)
 
     px = px.reshape(size, size, 4)
     linear = px[..., :3]  # (a view: the fill colour below shows in it too)
@@ -372,10 +378,22 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     image = _save_texture(scene, target, px, out_path)
     mask_path = _save_mask(covered, opt.mask_path)
     n_isl = int(islands.sum())
-    progress(1.0, "done")
     return BakeResult(image=image, path=out_path, mask_path=mask_path,
                       coverage=float(covered.sum()) / max(n_isl, 1), n_island_texels=n_isl, covered=covered,
                       islands=islands, linear=linear, uv_map=uv_map, seconds=time.perf_counter() - t0)
+
+
+def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
+                progress=None) -> BakeResult:
+    """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
+
+    ``progress(fraction, message)`` is called along the way if given. BakeError / ProjectionError for bad
+    input, raised before anything is changed. (:func:`bake_steps` is the same as a job.)
+    """
+    res = run_inline(bake_steps(scene, obj, views, out_path, options), progress)
+    if progress is not None:
+        progress(1.0, "done")
+    return res
 
 
 def textured_material(obj, image, uv_map: str, name: str | None = None) -> bpy.types.Material:

@@ -50,7 +50,7 @@ from .texture.common import (
     ProjectionError,
     ProjectionOptions,
 )
-from .texture.materials import project_photos, remove_projection
+from .texture.materials import project_photos, project_steps, remove_projection
 from .texture.nodes import blend_nodes, build_views, projection_group
 from .texture.raster import depth_edge_distance, project_points, raster_mask
 from .texture.views import (
@@ -83,6 +83,7 @@ __all__ = [
     "depth_map",
     "project_photos",
     "project_points",
+    "project_steps",
     "projection_group",
     "raster_mask",
     "remove_projection",

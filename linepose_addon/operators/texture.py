@@ -7,7 +7,8 @@ import bpy
 from bpy.props import BoolProperty, FloatVectorProperty, IntProperty, StringProperty
 
 from .. import bake, projection
-from . import USER_ERRORS, report_error
+from ..properties import active_photo
+from . import USER_ERRORS, progress, report_error
 
 
 def _poll_mesh_and_photo(cls, context):
@@ -24,6 +25,9 @@ def _poll_mesh_and_photo(cls, context):
         return False
     if not any(p.camera is not None and p.image is not None for p in scene.linepose.photos):
         cls.poll_message_set("No photo has a camera yet: solve a photo and create its camera")
+        return False
+    if progress.running():
+        cls.poll_message_set("A LinePose job is running: wait for it, or press Esc to cancel it")
         return False
     return True
 
@@ -52,6 +56,20 @@ class LINEPOSE_OT_project_photo(bpy.types.Operator):
     def poll(cls, context):
         return _poll_mesh_and_photo(cls, context)
 
+    def invoke(self, context, event):
+        """From the UI: the projection runs as a job (a depth map per photo, with progress; Esc cancels)."""
+        if context.window is None:
+            return self.execute(context)
+        obj = context.active_object
+        try:
+            views = _views(context, self.all_photos)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        steps = projection.project_steps(context.scene, obj, views, keep_material=self.keep_material,
+                                         fill_color=tuple(self.fill_color))
+        progress.start("Project Photo", steps, lambda _mats: ({'INFO'}, self._done(obj, views)))
+        return {'FINISHED'}
+
     def execute(self, context):
         obj = context.active_object
         try:
@@ -60,9 +78,12 @@ class LINEPOSE_OT_project_photo(bpy.types.Operator):
                                       fill_color=tuple(self.fill_color))
         except USER_ERRORS as exc:
             return report_error(self, exc)
-        names = ", ".join(v.name for v in views)
-        self.report({'INFO'}, f"Projected {names} onto '{obj.name}'")
+        self.report({'INFO'}, self._done(obj, views))
         return {'FINISHED'}
+
+    @staticmethod
+    def _done(obj, views):
+        return f"Projected {', '.join(v.name for v in views)} onto '{obj.name}'"
 
 
 class LINEPOSE_OT_remove_projection(bpy.types.Operator):
@@ -111,6 +132,8 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
     apply_material: BoolProperty(name="Use Baked Texture", default=False,
                                  description="Afterwards give the mesh a material showing the baked texture "
                                              "(otherwise its original materials are kept)")
+    as_job: BoolProperty(default=False, options={'HIDDEN', 'SKIP_SAVE'},
+                         description="Run as a job with progress (set when started from the UI)")
 
     @classmethod
     def poll(cls, context):
@@ -118,10 +141,10 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
 
     def invoke(self, context, event):
         if not self.filepath:
-            obj = context.active_object
-            self.filepath = bpy.path.clean_name(f"{obj.name}_photo") + ".png"
+            self.filepath = default_bake_path(context, context.active_object)
         if not context.active_object.data.uv_layers:
             self.smart_uv = True
+        self.as_job = context.window is not None
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 
@@ -136,24 +159,60 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
         mask = os.path.splitext(path)[0] + "_mask.png" if self.save_mask else None
         opt = bake.BakeOptions(size=self.size, margin=self.margin, fill_color=tuple(self.fill_color),
                                smart_uv=self.smart_uv, mask_path=mask)
+        if self.as_job and context.window is not None:
+            return self._start_job(context, obj, path, opt)
         wm = context.window_manager
         wm.progress_begin(0, 100)
 
-        def progress(fraction, _message):
+        def on_progress(fraction, _message):
             wm.progress_update(int(100 * fraction))
 
         try:
             views = _views(context, self.all_photos)
-            res = bake.bake_photos(context.scene, obj, views, path, opt, progress=progress)
+            res = bake.bake_photos(context.scene, obj, views, path, opt, progress=on_progress)
         except USER_ERRORS as exc:
             return report_error(self, exc)
         finally:
             wm.progress_end()
-        if self.apply_material:
-            bake.textured_material(obj, res.image, res.uv_map)
-        self.report({'INFO'}, f"Baked {len(views)} photo(s) into {path}: {100 * res.coverage:.1f} % of the "
-                              f"texels covered, {res.seconds:.1f} s")
+        self.report({'INFO'}, self._done(obj, res, len(views), self.apply_material))
         return {'FINISHED'}
+
+    def _start_job(self, context, obj, path, opt):
+        """The bake as a job: depth maps, Cycles' bake as Blender's own job (its progress bar; Esc cancels),
+        writing; the result report comes last."""
+        try:
+            views = _views(context, self.all_photos)
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        apply = self.apply_material
+        progress.start("Bake Texture", bake.bake_steps(context.scene, obj, views, path, opt),
+                       lambda res: ({'INFO'}, self._done(obj, res, len(views), apply)))
+        return {'FINISHED'}
+
+    @staticmethod
+    def _done(obj, res, n_views, apply_material):
+        """After the bake: the material if asked for; the report."""
+        if apply_material:
+            bake.textured_material(obj, res.image, res.uv_map)
+        return (f"Baked {n_views} photo(s) into {res.path}: {100 * res.coverage:.1f} % of the texels covered, "
+                f"{res.seconds:.1f} s")
+
+
+def default_bake_path(context, obj) -> str:
+    """Where the Bake file browser opens: beside the .blend, or beside the active photo (or the first photo that
+    has a file) while the .blend is unsaved, named after the object ("<object>_photo.png"). Just the name when
+    neither is known."""
+    name = bpy.path.clean_name(f"{obj.name}_photo") + ".png"
+    if bpy.data.filepath:
+        return os.path.join(os.path.dirname(bpy.data.filepath), name)
+    photos = [active_photo(context)] + list(context.scene.linepose.photos)
+    for photo in photos:
+        img = getattr(photo, "image", None)
+        if img is not None and img.filepath and not img.packed_file:
+            folder = os.path.dirname(bpy.path.abspath(img.filepath))
+            if os.path.isdir(folder):
+                return os.path.join(folder, name)
+    return name
 
 
 CLASSES = (LINEPOSE_OT_project_photo, LINEPOSE_OT_remove_projection, LINEPOSE_OT_bake_texture)

@@ -6,10 +6,34 @@ PALETTE = (
     (1.00, 0.85, 0.20), (0.55, 0.45, 1.00), (0.20, 0.90, 0.70), (1.00, 0.55, 0.55),
     (0.75, 0.60, 0.35), (0.40, 0.65, 1.00), (0.85, 1.00, 0.45), (0.95, 0.65, 1.00),
 )
-UNPAIRED = (0.85, 0.85, 0.85)
+UNPAIRED = (1.00, 1.00, 1.00)
+HALO = (0.0, 0.0, 0.0)
 REPROJECTED = (0.10, 1.00, 1.00)
 OUTLIER = (1.00, 0.15, 0.15)
 ACTIVE = (1.00, 1.00, 1.00)
+
+
+def line_style(color, *, enabled=True, active=False, emphasised=False, ui=1.0):
+    """How a photo line is drawn: [(layer, colour, width px, alpha)], lowest layer first.
+
+    ``color``: the pair's colour, or None for an unpaired line — white on a dark halo twice as wide as the pair
+    colours' rim, so it shows on bright photos (white paper, sky) as on dark ones. The active line gets a white
+    rim, a hovered / selected one a wider halo; a disabled pair is dimmed.
+    """
+    core = 2.5 * ui
+    if color is None:
+        rim = (8.5 if emphasised else 7.5) * ui
+        layers = [(1, HALO, rim, 0.9)] if not active else []
+        core_style = (3, UNPAIRED, 3.0 * ui, 1.0)
+    else:
+        rim = (6.5 if emphasised else 5.5) * ui
+        layers = [(1, HALO, rim, 0.8)] if not active else []
+        core_style = (3, tuple(color[:3]), core, 1.0 if enabled else 0.45)
+    if active:
+        layers = [(1, HALO, 9.0 * ui, 0.8), (2, ACTIVE, 5.5 * ui, 1.0)]
+        if color is None:                  # white on white rim: a dark core keeps the active unpaired line seen
+            core_style = (3, HALO, 2.0 * ui, 1.0)
+    return layers + [core_style]
 
 
 def result_style(residual, inlier, enabled):

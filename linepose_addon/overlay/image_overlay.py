@@ -231,8 +231,9 @@ def _add_reprojections(photo, region, size, ui, add, texts):
 
 
 def _add_lines(photo, region, size, ui, add, texts):
-    """The 2D lines (outlined; the active one white-rimmed; pair colour, dimmed if the pair is disabled) with
-    their pair numbers. Returns (handles, selected handles): the endpoints in region pixels, for the tool."""
+    """The 2D lines (:func:`common.line_style`: haloed, unpaired ones white on a wide dark halo; the active one
+    white-rimmed; pair colour, dimmed if the pair is disabled) with their pair numbers. Returns (handles,
+    selected handles): the endpoints in region pixels, for the tool."""
     to_reg = common.image_to_region
     by2, _by3 = common.pair_maps(photo)
     active_i = photo.active_line_2d_index
@@ -241,15 +242,12 @@ def _add_lines(photo, region, size, ui, add, texts):
         a = to_reg(region, size, *line.p1)
         b = to_reg(region, size, *line.p2)
         pi = by2.get(line.uid)
-        col = common.pair_color(pi) if pi is not None else common.UNPAIRED
-        enabled = pi is None or photo.pairs[pi].enabled
+        col = common.pair_color(pi) if pi is not None else None
         hover = STATE["running"] and STATE["hover_uid"] == line.uid
-        if k == active_i:
-            add(1, (0, 0, 0), 8.0 * ui, 0.7, (a, b))
-            add(2, common.ACTIVE, 5.5 * ui, 1.0, (a, b))
-        else:
-            add(1, (0, 0, 0), (6.5 if hover or line.select else 5.0) * ui, 0.7, (a, b))
-        add(3, col, 2.5 * ui, 1.0 if enabled else 0.45, (a, b))
+        for layer, colour, width, alpha in common.line_style(
+                col, enabled=pi is None or photo.pairs[pi].enabled, active=k == active_i,
+                emphasised=hover or line.select, ui=ui):
+            add(layer, colour, width, alpha, (a, b))
         (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
         if pi is not None:
             texts.append(_pair_number(a, b, pi, col, ui))

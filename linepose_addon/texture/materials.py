@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import bpy
 
+from ..jobs import Progress, run_inline
 from .common import PROP_FAKE, PROP_ORIGINALS, PROP_PROJECTED, ProjectionError, ProjectionOptions
-from .nodes import blend_nodes, build_views
+from .nodes import blend_nodes, iter_build_views, remove_unused_groups
 
 _ALWAYS_NODES = bpy.app.version >= (5, 0, 0)
 
@@ -122,19 +123,23 @@ def _keep_originals(obj) -> None:
     obj[PROP_FAKE] = kept
 
 
-def project_photos(scene, obj, views, *, keep_material: bool = True,  # noqa: ARG001 (scene: see below)
-                   fill_color=(0.5, 0.5, 0.5, 1.0), opts: ProjectionOptions | None = None) -> list[bpy.types.Material]:
-    """Show the photos of ``views`` on ``obj`` (see projection.py's docstring); returns the projection materials.
-
-    ``keep_material``: where no photo sees the surface it keeps its original material; otherwise it shows
-    ``fill_color``. Re-running replaces the previous projection. ProjectionError for bad input (nothing changed).
-    ``scene`` is not read (the views carry their cameras and the depth maps use the current depsgraph); it stays
-    first, as CONTRACTS.md and the scripts call ``project_photos(scene, obj, views)``.
-    """
+def project_steps(scene, obj, views, *, keep_material: bool = True,  # noqa: ARG001 (scene: see project_photos)
+                  fill_color=(0.5, 0.5, 0.5, 1.0), opts: ProjectionOptions | None = None):
+    """:func:`project_photos` as a job (:mod:`linepose_addon.jobs`): a Progress before each photo's depth map
+    (the long part), then the materials; returns them. Cancelled or failing before the materials are made, it
+    leaves nothing behind."""
     _check_mesh(obj)
     if not views:
         raise ProjectionError("No photo to project")
-    groups = build_views(views, opts)
+    groups = []
+    building = iter_build_views(views, opts)
+    try:
+        for i, view in enumerate(views):
+            yield Progress(0.9 * i / len(views), f"depth map {i + 1}/{len(views)} ({view.name})")
+            groups.append(next(building))
+    except BaseException:
+        remove_unused_groups(groups)
+        raise
     if obj.get(PROP_ORIGINALS) is not None:
         remove_projection(obj)
     _keep_originals(obj)
@@ -146,3 +151,16 @@ def project_photos(scene, obj, views, *, keep_material: bool = True,  # noqa: AR
         slot.material = mat
         mats.append(mat)
     return mats
+
+
+def project_photos(scene, obj, views, *, keep_material: bool = True,
+                   fill_color=(0.5, 0.5, 0.5, 1.0), opts: ProjectionOptions | None = None) -> list[bpy.types.Material]:
+    """Show the photos of ``views`` on ``obj`` (see projection.py's docstring); returns the projection materials.
+
+    ``keep_material``: where no photo sees the surface it keeps its original material; otherwise it shows
+    ``fill_color``. Re-running replaces the previous projection. ProjectionError for bad input (nothing changed).
+    ``scene`` is not read (the views carry their cameras and the depth maps use the current depsgraph); it stays
+    first, as CONTRACTS.md and the scripts call ``project_photos(scene, obj, views)``.
+    """
+    return run_inline(project_steps(scene, obj, views, keep_material=keep_material, fill_color=fill_color,
+                                    opts=opts))

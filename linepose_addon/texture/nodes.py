@@ -10,7 +10,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .common import GROUP_PREFIX, ProjectionError, ProjectionOptions
+from .common import DEPTH_PREFIX, GROUP_PREFIX, ProjectionError, ProjectionOptions
 from .raster import perspective_coefficients
 from .views import PhotoView, camera_matrix, check_view, depth_image, view_matrix
 
@@ -187,17 +187,33 @@ def blend_nodes(nt, groups, x=-600, y=0):
     return color, b.math("LESS_THAN", total_w, 1e-20)
 
 
-def build_views(views: list[PhotoView], opts: ProjectionOptions | None = None, depsgraph=None) -> list:
-    """Depth image + node group for every view (after checking them all); returns the groups. The
-    resolution weight is only built when there are several views."""
+def iter_build_views(views: list[PhotoView], opts: ProjectionOptions | None = None, depsgraph=None):
+    """:func:`build_views` one view at a time (for progress): checks them all at the first ``next``, then each
+    ``next`` builds the next view's depth image and node group and yields the group."""
     for view in views:
         check_view(view)
     if depsgraph is None:
         bpy.context.view_layer.update()
         depsgraph = bpy.context.evaluated_depsgraph_get()
-    groups = []
     for view in views:
         A = camera_matrix(view, depsgraph)
         img = depth_image(view, depsgraph, opts=opts, A=A)
-        groups.append(projection_group(view, img, A, opts, weighted=len(views) > 1))
-    return groups
+        yield projection_group(view, img, A, opts, weighted=len(views) > 1)
+
+
+def build_views(views: list[PhotoView], opts: ProjectionOptions | None = None, depsgraph=None) -> list:
+    """Depth image + node group for every view (after checking them all); returns the groups. The
+    resolution weight is only built when there are several views."""
+    return list(iter_build_views(views, opts, depsgraph))
+
+
+def remove_unused_groups(groups) -> None:
+    """Remove the projection groups (and their depth images) nothing else uses any more."""
+    for ng in groups:
+        if ng.users == 0:
+            for n in ng.nodes:
+                img = getattr(n, "image", None)
+                if img is not None and img.name.startswith(DEPTH_PREFIX) and img.users <= 1:
+                    n.image = None
+                    bpy.data.images.remove(img)
+            bpy.data.node_groups.remove(ng)
