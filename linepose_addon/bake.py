@@ -164,8 +164,10 @@ class _State:
             setattr(scene.cycles, k, v)
         for k, v in self.bake.items():
             setattr(scene.render.bake, k, v)
-        while len(obj.data.materials) > self.n_data_mats:
-            obj.data.materials.pop()
+        if len(obj.data.materials) > self.n_data_mats:
+            while len(obj.data.materials) > self.n_data_mats:
+                obj.data.materials.pop()
+            obj.data = obj.data  # the object's slot count follows its mesh's again (pop leaves it as it was)
         for slot, (link, mat) in zip(obj.material_slots, self.slots):
             slot.link = link
             slot.material = mat

@@ -377,13 +377,27 @@ def _parabolic(u, r, coef, sag) -> bool:
 
 
 def _bow_near_line(pts, c, dd, p1, p2, band_px, diagonal):
-    """:func:`bow_test` of the edge points ``pts`` (M,2) within ``band_px`` of the line (c, dd) and between the
-    projections of p1 and p2 on it (None if too few), in a photo of diagonal ``diagonal`` px."""
+    """:func:`bow_test` of the edge points ``pts`` (M,2) along the line (c, dd) between the projections of p1
+    and p2 on it (None if too few), in a photo of diagonal ``diagonal`` px.
+
+    The points within ``band_px`` of the line are taken first; a clearly curved edge leaves that band towards
+    its ends, so the points within ``band_px`` of the parabola fitted to them are taken next, over the whole
+    extent (two rounds)."""
     nn = np.array([-dd[1], dd[0]])
-    t = (pts - c) @ dd
+    t, r = (pts - c) @ dd, (pts - c) @ nn
     ta, tb = sorted(((p1 - c) @ dd, (p2 - c) @ dd))
     # a few px off each end: corners, where other edges join, bend the smoothed edge
-    sel = (np.abs((pts - c) @ nn) <= band_px) & (t >= ta + _END_TRIM_PX) & (t <= tb - _END_TRIM_PX)
+    along = (t >= ta + _END_TRIM_PX) & (t <= tb - _END_TRIM_PX)
+    sel = along & (np.abs(r) <= band_px)
+    for _ in range(2):
+        if np.count_nonzero(sel) < 8:
+            return None
+        u = (t - 0.5 * (ta + tb)) / max(0.5 * (tb - ta), 1.0)
+        A = np.stack([np.ones_like(u), u, u * u], axis=1)
+        fit = _irls_quadratic(A[sel], r[sel])
+        if fit is None:
+            return None
+        sel = along & (np.abs(r - A @ fit[0]) <= band_px)
     if np.count_nonzero(sel) < 8:
         return None
     return bow_test(pts[sel], frame_diagonal_px=diagonal, corr_px=_EDGE_CORR_PX)
