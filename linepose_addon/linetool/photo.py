@@ -131,8 +131,9 @@ def move_point(photo, uid, p, size):
     headless.set_point_2d(photo, point_index(photo, uid), (min(max(x, 0.0), size[0]), min(max(y, 0.0), size[1])))
 
 
-def snap_line(scene, photo, line):
-    """Snap a line of ``photo`` to the nearest image edge if Scene.linepose.snap_edges. Returns the reason text."""
+def snap_line(scene, photo, line, warn=None):
+    """Snap a line of ``photo`` to the nearest image edge if Scene.linepose.snap_edges. Returns the reason text;
+    ``warn(text)`` is called too when the line was kept as drawn or its edge bows (worth a report)."""
     if not scene.linepose.snap_edges or photo.image is None:
         return ""
     try:
@@ -142,8 +143,12 @@ def snap_line(scene, photo, line):
     if res.snapped:
         line.p1 = tuple(res.p1)
         line.p2 = tuple(res.p2)
-        return f"line {line.uid} {res.reason}, moved {max(res.shift_px):.1f} px"
-    return f"line {line.uid} kept as drawn: {res.reason}"
+        msg = f"line {line.uid} {res.reason}, moved {max(res.shift_px):.1f} px"
+    else:
+        msg = f"line {line.uid} kept as drawn: {res.reason}"
+    if warn is not None and (not res.snapped or snapping.bow_text(res.bow)):
+        warn(msg)
+    return msg
 
 
 # --- live solve ---------------------------------------------------------------------------------------------

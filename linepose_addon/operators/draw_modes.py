@@ -270,8 +270,9 @@ class _LineDrag(Drag):
             state.say(live_solve(scene, photo))
 
     def _finish_line(self, tool, scene, photo, line, message):
-        """On release: snap (if on), solve (live, paired), one undo step."""
-        state.say(snap_line(scene, photo, line))
+        """On release: snap (if on; a refused snap or a bowing edge is also reported), solve (live, paired),
+        one undo step."""
+        state.say(snap_line(scene, photo, line, warn=lambda msg: tool.report({'WARNING'}, msg)))
         if line_is_paired(photo, line.uid):
             _solve_if_live(scene, photo)
         tool.changed(photo, message)

@@ -20,15 +20,32 @@ after each step; "GUI-REVIEW-DONE" is printed at the end.
 
 import json
 import os
-import re
 import sys
-import traceback
 
 import bpy
 import gui
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+from guilib import (  # the pointer and file browser helpers
+    area,
+    choose_file,
+    click,
+    file_browser,
+    file_op,
+    need,
+    new_reports,
+    override,
+    press,
+    press_op,
+    region,
+    reports,
+    scan,
+    scan_bottom,
+    scroll,
+    sidebar_x,
+    win,
+)
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]
@@ -49,171 +66,7 @@ def photo():
     return settings().photos[settings().active_photo_index]
 
 
-def win():
-    return bpy.context.window_manager.windows[0]
-
-
-area = guilib.area
-region = guilib.region
-override = guilib.override
-
-
-# --- reports (an Info editor at the bottom of the window) ---------------------------------------------------
-
-def reports():
-    """All reports so far, one per line (copied from the Info editor)."""
-    info = area('INFO')
-    wm = bpy.context.window_manager
-    wm.clipboard = ""
-    with override(info):
-        bpy.ops.info.select_all(action='SELECT')
-        bpy.ops.info.report_copy()
-        bpy.ops.info.select_all(action='DESELECT')
-    return wm.clipboard.splitlines()
-
-
-def new_reports(before):
-    return reports()[len(before):]
-
-
-# --- finding buttons with the pointer ------------------------------------------------------------------------
-
-def probe(x, y, keys="ctrl+c"):
-    """Hover at screen (x, y), press keys; returns the clipboard (the button's Python command / data path)."""
-    wm = bpy.context.window_manager
-    wm.clipboard = ""
-    gui._x("mousemove", int(x), int(y), "sleep", 0.12, "key", keys)
-    yield 0.4
-    return wm.clipboard
-
-
-def sidebar_x(a, frac):
-    ui = region(a, 'UI')
-    return ui.x + int(ui.width * frac)
-
-
-def scan(a, frac=0.35, step=12, keys="ctrl+c", pattern=r"bpy\.ops\.linepose\.(\w+)", y_range=None, dx=None):
-    """Screen positions of the buttons in area a's sidebar: {match: (x, y centre)} along one column (at frac of
-    the sidebar's width, or dx pixels from its left edge)."""
-    ui = region(a, 'UI')
-    x = sidebar_x(a, frac) if dx is None else ui.x + dx
-    top = win().height - (ui.y + ui.height)          # screen y of the region's top edge
-    lo, hi = y_range or (top + 8, top + ui.height - 8)
-    hits = {}
-    for y in range(int(lo), int(hi), step):
-        clip = yield from probe(x, y, keys)
-        m = re.search(pattern, clip or "")
-        if m:
-            hits.setdefault(m.group(1), []).append(y)
-    found = {k: (x, (min(v) + max(v)) // 2) for k, v in hits.items()}
-    log(f"scan {a.type} x={x}: {sorted(found.items(), key=lambda kv: kv[1][1])}")
-    return found
-
-
-def scroll(a, direction, pages=8):
-    """Scroll area a's sidebar to its end ('DOWN') or top ('UP') with View2D's page scroll (the scrolling is
-    not under test; real wheel events on the virtual screen scroll only a few pixels each)."""
-    op = bpy.ops.view2d.scroll_down if direction == 'DOWN' else bpy.ops.view2d.scroll_up
-    for _ in range(pages):
-        with override(a, 'UI'):
-            op(page=True)
-        yield 0.15
-    yield 0.5
-
-
-def scan_bottom(a):
-    """Scroll area a's sidebar to its end and find the buttons there (Solve, Camera & Texture, Import /
-    Export)."""
-    yield from scroll(a, 'DOWN')
-    return (yield from scan(a))
-
-
-def click(pos, button=1):
-    gui.click(int(pos[0]), int(pos[1]), button)
-    yield 0.8
-
-
-def press(pos, what, done):
-    """Click at pos until done() says the click had its effect (up to 3 clicks; retries are recorded: on the
-    virtual screen a click right after a burst of pointer probes is sometimes not taken)."""
-    for _attempt in range(3):
-        # like a hand: the pointer rests on the button a moment, the button is held ~0.1 s
-        gui._x("mousemove", int(pos[0]), int(pos[1]), "sleep", 0.35, "mousedown", 1, "sleep", 0.1, "mouseup", 1)
-        yield 1.0
-        for _ in range(5):
-            if done():
-                return
-            yield 0.3
-        R.setdefault("retries", []).append(what)
-        log(f"click on {what} had no effect; clicking again")
-        gui.move(int(pos[0]) - 40, int(pos[1]) + 40)
-        yield 0.6
-    raise RuntimeError(f"clicking {what} had no effect")
-
-
-def press_op(pos, name, before):
-    """Click an operator button; done when a report or the operator's log line arrived in the Info editor."""
-    yield from press(pos, name, lambda: len(reports()) > len(before))
-
-
-def need(found, name):
-    if name not in found:
-        raise RuntimeError(f"button linepose.{name} not found in the sidebar")
-    return found[name]
-
-
-# --- the file browser (shown full-window) ----------------------------------------------------------------------
-
-def file_browser():
-    for a in win().screen.areas:
-        if a.type == 'FILE_BROWSER':
-            return a
-    return None
-
-
-def choose_file(path, **op_props):
-    """In the open file browser: set the folder and file name (as if typed), the operator's options, then click
-    its confirm button (found with the pointer in the browser's execute bar)."""
-    for _ in range(10):
-        if file_browser() is not None:
-            break
-        yield 0.5
-    fb = file_browser()
-    if fb is None:
-        raise RuntimeError("the file browser did not open")
-    sp = fb.spaces.active
-    sp.params.directory = os.path.dirname(path).encode()
-    sp.params.filename = os.path.basename(path)
-    for k, v in op_props.items():
-        setattr(sp.active_operator, k, v)
-    yield 0.6
-    ex = region(fb, 'EXECUTE')
-    y = win().height - (ex.y + ex.height // 2)
-    for dx in range(20, 400, 15):
-        clip = yield from probe(ex.x + ex.width - dx, y)
-        if "file.execute" in (clip or ""):
-            yield from press((ex.x + ex.width - dx, y), "file browser confirm", lambda: file_browser() is None)
-            return
-    raise RuntimeError("no confirm button in the file browser")
-
-
-def wait_closed():
-    for _ in range(20):
-        if file_browser() is None:
-            return
-        yield 0.5
-    raise RuntimeError("the file browser stayed open")
-
-
-def file_op(pos, what, path):
-    """Click a button that opens the file browser, choose path there, confirm; returns the new reports."""
-    before = reports()
-    yield from press(pos, what, lambda: file_browser() is not None)
-    yield 1.0
-    yield from choose_file(path)
-    yield from wait_closed()
-    yield 1.0
-    return new_reports(before)
+R["retries"] = guilib.RETRIES
 
 
 # --- state snapshots ----------------------------------------------------------------------------------------
@@ -517,18 +370,4 @@ def finish():
     gui.quit()
 
 
-def run(gen):
-    try:
-        delay = next(gen)
-    except StopIteration:
-        finish()
-        return
-    except Exception:
-        R["errors"].append(traceback.format_exc())
-        traceback.print_exc()
-        finish()
-        return
-    gui.later(lambda: run(gen), delay)
-
-
-gui.later(lambda: run(scenario()), 3.0)
+gui.later(lambda: guilib.run_generator(scenario(), R["errors"], finish), 3.0)

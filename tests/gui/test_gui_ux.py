@@ -1,0 +1,77 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Issue 14 in a real Blender 4.3 window: tests/gui/gui_ux.py (see its docstring for every click).
+
+Only with LINEPOSE_GUI_TESTS=1 and the blender-gui environment; skipped otherwise. Screenshots and ux.json go to
+tests/artifacts/gui/ux/ (not committed). Asserts on what the window showed and the reports in the Info editor.
+"""
+
+import json
+import os
+import shutil
+
+from test_gui_workflow import ART, _in_project, _run_gui, gui_inputs, pytestmark  # noqa: F401 (fixture, skip mark)
+
+
+def _said(reports, text):
+    return any(text in r for r in reports)
+
+
+def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
+    zip_path, _obj = gui_inputs
+    out_dir = os.path.join(ART, "ux")
+    shutil.rmtree(out_dir, ignore_errors=True)
+    rc, out = _run_gui("tests/gui/gui_ux.py", _in_project(zip_path), _in_project(out_dir), timeout=900)
+    assert "GUI-UX-DONE" in out, out[-3000:]
+    assert "Traceback" not in out, out[-3000:]
+    with open(os.path.join(out_dir, "ux.json")) as fh:
+        r = json.load(fh)
+    assert not r["errors"], r["errors"]
+    st = r["state"]
+    # 2: Add Photo shows the photo, the whole of it beside the sidebar and filling the free part; choosing a
+    # photo in the list shows it, fitted again
+    a = st["added"]
+    assert a["shown"] and a["fit"]["inside"] and a["fit"]["fill"] > 0.85, a
+    assert _said(a["reports"], "Added photo 'chessboard.jpg' (640x480)"), a["reports"]
+    assert st["second"]["shown"] == "photo.jpg" and st["second"]["fit"]["inside"], st["second"]
+    c = st["chosen"]
+    assert c["index"] == 0 and c["shown"] == "chessboard.jpg" and c["fit"]["inside"] and c["fit"]["fill"] > 0.85, c
+    # 4, 5: the tool runs with its keys in the status bar; its button stopped it
+    assert st["tool"] == {"running": True, "status_bar_is_tool": True}
+    assert st["stopped_by_button"] is True
+    # 6: the lines snapped; the curved ones say they bow, also as warnings in the reports
+    snaps = st["snaps"]
+    assert all(s["made"] for s in snaps.values()), snaps
+    bowed = [n for n, s in snaps.items() if "bows" in s["message"]]
+    assert len(bowed) >= 3, snaps
+    assert _said(st["reports_drawing"], "the edge bows"), st["reports_drawing"]
+    # 4, 6: Solve clicked while the tool ran: its report arrived, and it warns about the bowing lines
+    s = st["solve"]
+    assert s["tool_running"] and s["n_pairs"] == len(snaps)
+    assert _said(s["reports"], "Solved: RMS") and _said(s["reports"], "the photo's edge bows by up to"), s
+    # 1: Look Through from the Image Editor: the 3D Viewport (Top Orthographic before) looks through the
+    # camera, the frame beside the sidebar and filling the free part
+    lk = st["look"]
+    assert st["before_look"] == 'ORTHO' and lk["perspective"] == 'CAMERA', lk
+    assert lk["inside"] and lk["fill"] > 0.8, lk
+    assert _said(lk["reports"], "Looking through 'LinePose chessboard.jpg' in the 3D Viewport"), lk["reports"]
+    # 5: the Bake file browser opens beside the photo (unsaved .blend), named after the object
+    assert os.path.basename(st["browser"]["directory"].rstrip("/")) == "photos", st["browser"]
+    assert st["browser"]["filename"] == "Board_photo.png"
+    # 3: the bake ran as a job: the UI kept running during Cycles' bake (timer ticks, no long gap), the steps
+    # were shown, and LinePose's report is the last one, after Cycles' "Baking map saved ..."
+    b = st["bake"]
+    assert b["exists"] and b["ticks_during_cycles"] >= 3 and b["max_gap_during_cycles"] < 1.5, b
+    assert {"depth map 1/1 (chessboard.jpg)", "baking", "writing images"} <= set(b["steps"]), b["steps"]
+    assert b["last_report"] and b["last_report"][0].startswith("Baked 1 photo(s) into"), b["reports"]
+    i_cycles = max(i for i, x in enumerate(b["reports"]) if "Baking map saved" in x)
+    i_ours = max(i for i, x in enumerate(b["reports"]) if x.startswith("Baked 1 photo"))
+    assert i_ours > i_cycles
+    # 3: Esc during Cycles' bake: cancelled, nothing written or changed
+    k = st["cancel"]
+    assert k["cycles_ran"] and not k["exists"] and k["unchanged"], k
+    assert _said(k["reports"], "Bake Texture cancelled: nothing was changed"), k["reports"]
+    shots = sorted(f for f in os.listdir(out_dir) if f.endswith(".png") and f[:2].isdigit())
+    assert len(shots) >= 10, shots
+    print(f"\nGUI ux: photo fill {a['fit']['fill']:.2f}, camera frame fill {lk['fill']:.2f}, bake {b['seconds']} s "
+          f"with {b['ticks_during_cycles']} UI ticks during Cycles (max gap {b['max_gap_during_cycles']:.2f} s); "
+          f"bowed lines {bowed}")
