@@ -162,14 +162,15 @@ def draw_intrinsics(ui):
 
 def draw_lines(ui):
     layout, settings, photo = ui.layout, ui.settings, ui.photo
+    if not ui.in_image_editor:
+        layout.label(text="Draw 2D lines in the Image Editor", icon='INFO')
     row = layout.row(align=True)
     if ui.in_image_editor:
         running = STATE["running"]
         row.operator("linepose.draw_lines", icon='GREASEPENCIL', depress=running,
                      text="Drawing (Esc)" if running else "Draw Lines")
-    else:
-        row.label(text="Draw 2D lines in the Image Editor", icon='INFO')
-    row.prop(settings, "snap_edges", text="Snap", toggle=True, icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
+    row.prop(settings, "snap_edges", text="Snap to Edges" if not ui.in_image_editor else "Snap", toggle=True,
+             icon='SNAP_ON' if settings.snap_edges else 'SNAP_OFF')
     layout.operator("linepose.add_lines_3d", text=f"Add 3D Lines from Selection ({len(photo.lines_3d)})",
                     icon='EDGESEL')
 

@@ -228,12 +228,12 @@ def bow_advice(bowed, can_estimate: bool) -> str:
     its lens distortion (issue 10)."""
     if not bowed:
         return ""
-    numbers = ", ".join(str(n) for n, _b in sorted(bowed)[:6]) + (" …" if len(bowed) > 6 else "")
+    numbers = ", ".join(str(n) for n, _b in sorted(bowed, key=lambda nb: nb[0])[:6]) + (" …" if len(bowed) > 6 else "")
     worst = max(abs(b.sagitta_px) for _n, b in bowed)
-    what = f"pair{'s' if len(bowed) > 1 else ''} {numbers}: the photo's edge bows by up to {worst:.1f} px"
+    what = f"the lines of pair{'s' if len(bowed) > 1 else ''} {numbers} bow up to {worst:.1f} px: the lens distorts"
     if can_estimate:
-        return f"{what} — the lens distorts: estimate its distortion and solve again"
-    return f"{what} — the lens distorts and a pinhole camera cannot follow it: expect the pose to be off"
+        return f"{what}, estimate its distortion and solve again"
+    return f"{what}, the pose may be off"
 
 
 def clear_bows() -> None:

@@ -212,7 +212,11 @@ class LINEPOSE_OT_run_job(bpy.types.Operator):
         try:
             job.tick(context)
         except StopIteration as stop:
-            kind, message = job.done(stop.value)
+            try:
+                kind, message = job.done(stop.value)
+            except Exception as exc:        # a bug in the report: the job itself is done
+                traceback.print_exc()
+                kind, message = {'ERROR'}, f"LinePose {job.title}: done, but: {exc}"
             self.report(kind, message)
             return self._end(context, {'FINISHED'})
         except JobCancelled:

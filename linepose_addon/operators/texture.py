@@ -67,7 +67,8 @@ class LINEPOSE_OT_project_photo(bpy.types.Operator):
             return report_error(self, exc)
         steps = projection.project_steps(context.scene, obj, views, keep_material=self.keep_material,
                                          fill_color=tuple(self.fill_color))
-        progress.start("Project Photo", steps, lambda _mats: ({'INFO'}, self._done(obj, views)))
+        done = LINEPOSE_OT_project_photo._done        # (the operator itself is gone when the job ends)
+        progress.start("Project Photo", steps, lambda _mats: ({'INFO'}, done(obj, views)))
         return {'FINISHED'}
 
     def execute(self, context):
@@ -184,9 +185,9 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
             views = _views(context, self.all_photos)
         except USER_ERRORS as exc:
             return report_error(self, exc)
-        apply = self.apply_material
+        apply, done = self.apply_material, LINEPOSE_OT_bake_texture._done  # (the operator is gone at the end)
         progress.start("Bake Texture", bake.bake_steps(context.scene, obj, views, path, opt),
-                       lambda res: ({'INFO'}, self._done(obj, res, len(views), apply)))
+                       lambda res: ({'INFO'}, done(obj, res, len(views), apply)))
         return {'FINISHED'}
 
     @staticmethod

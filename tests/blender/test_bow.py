@@ -179,9 +179,9 @@ def test_solve_report_warns_when_paired_lines_bow(linepose, scene, chess_photo, 
     out = capfd.readouterr().out
     bowed = lt.bowed_lines(photo, compute=False)            # what the Solve found, as the panel reads it
     assert len(bowed) >= 4
-    assert "Warning: Solved: RMS" in out and "the photo's edge bows by up to" in out and "pose" in out, out
+    assert "Warning: Solved: RMS" in out and "bow up to" in out and "pose" in out, out
     numbers = [n for n, _b in bowed]
-    assert f"pairs {', '.join(str(n) for n in sorted(numbers)[:3])}" in out
+    assert f"the lines of pairs {', '.join(str(n) for n in sorted(numbers)[:3])}" in out
     # once the photo's lens has distortion coefficients (issue 10), bowing lines are expected: no warning
     assert lt.bow_advice(bowed, can_estimate=True).endswith("estimate its distortion and solve again")
     assert lt.bow_advice([], can_estimate=True) == ""

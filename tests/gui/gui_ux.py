@@ -170,8 +170,13 @@ def setup():
     for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
         a.spaces.active.show_region_ui = True
     yield 1.0
-    for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
-        region(a, 'UI').active_panel_category = "LinePose"
+    for _ in range(10):             # the sidebars know their tabs once drawn: set the tab until it sticks
+        for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
+            region(a, 'UI').active_panel_category = "LinePose"
+            a.tag_redraw()
+        yield 0.5
+        if all(region(a, 'UI').active_panel_category == "LinePose" for a in (area('IMAGE_EDITOR'), area('VIEW_3D'))):
+            break
     v3d = area('VIEW_3D')
     with override(v3d):
         bpy.ops.view3d.view_axis(type='TOP')          # as the issue found it: Top Orthographic
@@ -185,9 +190,14 @@ def setup():
 
 def add_photos(img):
     """Point 2: Add Photo shows the photo in the Image Editor, fitted; choosing a photo in the list too."""
-    top = yield from scan(img, frac=0.92, step=10)
-    if "add_photo" not in top:
-        top.update((yield from scan(img, frac=0.88, step=10)))
+    ui = region(img, 'UI')
+    top = {}
+    for dx in (52, 46, 58, 40):          # the + / - column right of the photo list (the tabs are further right)
+        top.update((yield from scan(img, dx=ui.width - dx, step=8,
+                                    y_range=(win().height - (ui.y + ui.height) + 20,
+                                             win().height - (ui.y + ui.height) + 110))))
+        if "add_photo" in top:
+            break
     before = reports()
     yield from press(need(top, "add_photo"), "add photo (+)", lambda: file_browser() is not None)
     yield 1.0

@@ -47,7 +47,7 @@ def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     # 4, 6: Solve clicked while the tool ran: its report arrived, and it warns about the bowing lines
     s = st["solve"]
     assert s["tool_running"] and s["n_pairs"] == len(snaps)
-    assert _said(s["reports"], "Solved: RMS") and _said(s["reports"], "the photo's edge bows by up to"), s
+    assert _said(s["reports"], "Solved: RMS") and _said(s["reports"], "bow up to"), s
     # 1: Look Through from the Image Editor: the 3D Viewport (Top Orthographic before) looks through the
     # camera, the frame beside the sidebar and filling the free part
     lk = st["look"]

@@ -59,7 +59,8 @@ def _wait_for_free_screen(limit=600):
     t0 = time.time()
     while time.time() - t0 < limit:
         ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-        if not any("blender-gui run" in line for line in ps.splitlines()):
+        # (runs queued behind /work/notes/gui.lock show as "flock ... blender-gui run": they wait, not run)
+        if not any("blender-gui run" in line and "flock" not in line for line in ps.splitlines()):
             return
         time.sleep(3)
     pytest.fail("blender-gui is busy with another run")
