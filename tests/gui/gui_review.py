@@ -69,6 +69,15 @@ def photo():
 R["retries"] = guilib.RETRIES
 
 
+def wait_job(limit=60):
+    """Project Photo and Bake Texture run as LinePose jobs (progress, Esc): wait until the job has ended."""
+    prog = __import__(MOD + ".operators.progress", fromlist=["running"])
+    for _ in range(limit * 2):
+        if not prog.running():
+            return
+        yield 0.5
+
+
 # --- state snapshots ----------------------------------------------------------------------------------------
 
 def fingerprint(p=None):
@@ -180,6 +189,7 @@ def scenario():
     before = reports()
     yield from press_op(need(low, "project_photo"), "project_photo", before)
     yield 1.0
+    yield from wait_job()
     b = bpy.data.objects["Building"]
     st["materials_projected"] = materials(b)
     st["projection_prop"] = b.get("linepose_original_materials") is not None or any(

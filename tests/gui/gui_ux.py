@@ -337,12 +337,13 @@ def bake_job(v3d):
     ST["bake_done"] = True
     yield 1.0
     gaps = np.diff([t for t, _r, _s in ticks]) if len(ticks) > 1 else np.array([0.0])
-    during = [i for i in range(1, len(ticks)) if ticks[i][1] or ticks[i - 1][1]]
+    during = [i for i in range(1, len(ticks)) if ticks[i][1] and ticks[i - 1][1]]     # both while Cycles ran
     rep = new_reports(before)
     ST["bake"] = {"exists": os.path.isfile(out), "seconds": took, "n_ticks": len(ticks),
                   "ticks_during_cycles": len(during),
                   "max_gap_during_cycles": float(max((gaps[i - 1] for i in during), default=0.0)),
                   "max_gap": float(gaps.max()), "steps": sorted({s for _t, _r, s in ticks if s}),
+                  "ticks": [(round(t - ticks[0][0], 2), r, s) for t, r, s in ticks],
                   "reports": rep, "last_report": [x for x in rep if not x.startswith("bpy.ops.")][-1:]}
     log(f"bake: {ST['bake']}")
     shot("baked_report_last")
