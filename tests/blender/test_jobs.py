@@ -10,6 +10,7 @@ import importlib
 import os
 
 import bpy
+import chessboard
 import numpy as np
 import pytest
 from mathutils import Matrix
@@ -93,15 +94,10 @@ def _scene(mods, scene):
     views = []
     K = mods["solver"].Intrinsics(width=64, height=48, fx=60.0)
     for k, C in enumerate((np.array([1.0, -3.0, 3.0]), np.array([2.5, -2.0, 2.5]))):
-        z = np.array([1.0, 1.0, 0.0]) - C
-        z /= np.linalg.norm(z)
-        x = np.cross(z, [0, 0, 1.0])
-        x /= np.linalg.norm(x)
-        R = np.stack([x, np.cross(z, x), z])
         cam = bpy.data.objects.new(f"cam{k}", bpy.data.cameras.new(f"cam{k}"))
         scene.collection.objects.link(cam)
         mods["camera"].apply_intrinsics(cam, scene, K)
-        cam.matrix_world = mods["camera"].pose_to_blender_matrix_world(R, -R @ C)
+        cam.matrix_world = mods["camera"].pose_to_blender_matrix_world(*chessboard.look_at(C, (1.0, 1.0, 0.0)))
         img = bpy.data.images.new(f"photo{k}", 64, 48)
         img.pixels.foreach_set(np.random.default_rng(k).uniform(0, 1, 64 * 48 * 4).astype(np.float32))
         views.append(mods["projection"].PhotoView(name=f"photo{k}", image=img, camera=cam))

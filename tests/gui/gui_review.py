@@ -107,21 +107,7 @@ def setup():
     guilib.install_and_load_sample(ZIP, SAMPLE, log)
     log(f"model: {sorted(o.name for o in bpy.context.scene.objects if o.type == 'MESH')}")
     # layout: Image Editor | 3D Viewport, Info editor at the bottom (reports), no Properties / Outliner
-    for kind in ('PROPERTIES', 'OUTLINER', 'PROPERTIES'):
-        a = area(kind)
-        if a is not None:
-            with override(a):
-                bpy.ops.screen.area_close()
-            yield 0.7
-    area('DOPESHEET_EDITOR').type = 'INFO'
-    with override(area('VIEW_3D')):
-        bpy.ops.screen.area_split(direction='VERTICAL', factor=0.5)
-    yield 0.7
-    min((a for a in win().screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.x).type = 'IMAGE_EDITOR'
-    yield 0.7
-    for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
-        a.spaces.active.show_region_ui = True
-    yield 1.0
+    yield from guilib.two_editor_layout()
     gui.key("Escape")
     yield 0.5
     img = area('IMAGE_EDITOR')

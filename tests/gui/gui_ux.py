@@ -37,23 +37,7 @@ sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "blender"))
 import chessboard as cb  # noqa: E402  (tests/blender/chessboard.py: the photo and its lens)
 import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
-from guilib import (  # noqa: E402  (the pointer and file browser helpers)
-    area,
-    choose_file,
-    file_browser,
-    need,
-    new_reports,
-    override,
-    press,
-    press_op,
-    region,
-    reports,
-    scan,
-    scan_bottom,
-    scroll,
-    wait_closed,
-    win,
-)
+from guilib import area, need, override, region, reports, win  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]
@@ -154,22 +138,7 @@ def setup():
     for ob in bpy.context.scene.objects:
         ob.select_set(ob == board)
     bpy.context.view_layer.objects.active = board
-    # layout: Image Editor | 3D Viewport, an Info editor at the bottom (the reports)
-    for kind in ('PROPERTIES', 'OUTLINER', 'PROPERTIES'):
-        a = area(kind)
-        if a is not None:
-            with override(a):
-                bpy.ops.screen.area_close()
-            yield 0.7
-    area('DOPESHEET_EDITOR').type = 'INFO'
-    with override(area('VIEW_3D')):
-        bpy.ops.screen.area_split(direction='VERTICAL', factor=0.5)
-    yield 0.7
-    min((a for a in win().screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.x).type = 'IMAGE_EDITOR'
-    yield 0.7
-    for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
-        a.spaces.active.show_region_ui = True
-    yield 1.0
+    yield from guilib.two_editor_layout()      # Image Editor | 3D Viewport, the Info editor at the bottom
     for _ in range(10):             # the sidebars know their tabs once drawn: set the tab until it sticks
         for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
             region(a, 'UI').active_panel_category = "LinePose"
@@ -193,29 +162,29 @@ def add_photos(img):
     ui = region(img, 'UI')
     top = {}
     for dx in (52, 46, 58, 40):          # the + / - column right of the photo list (the tabs are further right)
-        top.update((yield from scan(img, dx=ui.width - dx, step=8,
+        top.update((yield from guilib.scan(img, dx=ui.width - dx, step=8,
                                     y_range=(win().height - (ui.y + ui.height) + 20,
                                              win().height - (ui.y + ui.height) + 110))))
         if "add_photo" in top:
             break
     before = reports()
-    yield from press(need(top, "add_photo"), "add photo (+)", lambda: file_browser() is not None)
+    yield from guilib.press(need(top, "add_photo"), "add photo (+)", lambda: guilib.file_browser() is not None)
     yield 1.0
-    yield from choose_file(PHOTO)
-    yield from wait_closed()
+    yield from guilib.choose_file(PHOTO)
+    yield from guilib.wait_closed()
     yield 2.0
     ST["added"] = {"shown": img.spaces.active.image == photo().image, "fit": image_fit(img),
-                   "reports": new_reports(before)}
+                   "reports": guilib.new_reports(before)}
     log(f"photo added: {ST['added']}")
     shot("photo_added_fitted")
     with override(img):
         bpy.ops.linepose.add_photo(filepath=os.path.join(SAMPLE, "photo.jpg"))
     yield 2.0
     ST["second"] = {"shown": img.spaces.active.image.name, "fit": image_fit(img)}
-    rows = yield from scan(img, frac=0.3, step=6, pattern=r"(chessboard)\.jpg",
+    rows = yield from guilib.scan(img, frac=0.3, step=6, pattern=r"(chessboard)\.jpg",
                            y_range=(win().height - (region(img, 'UI').y + region(img, 'UI').height) + 20,
                                     win().height - (region(img, 'UI').y + region(img, 'UI').height) + 120))
-    yield from press(need(rows, "chessboard"), "photo list row", lambda: settings().active_photo_index == 0)
+    yield from guilib.press(need(rows, "chessboard"), "photo list row", lambda: settings().active_photo_index == 0)
     yield 2.0
     ST["chosen"] = {"index": settings().active_photo_index, "shown": img.spaces.active.image.name,
                     "fit": image_fit(img)}
@@ -229,9 +198,9 @@ def add_photos(img):
 def draw_lines(img, top):
     """Points 2, 4, 5, 6: the tool's button pressed, its keys in the status bar, lines snapped and bows said."""
     draw = mod("operators.draw")
-    top = yield from scan(img)
+    top = yield from guilib.scan(img)
     before = reports()
-    yield from press(need(top, "draw_lines"), "draw lines", lambda: draw.STATE["running"])
+    yield from guilib.press(need(top, "draw_lines"), "draw lines", lambda: draw.STATE["running"])
     yield 1.0
     from bl_ui.space_statusbar import STATUSBAR_HT_header
     ST["tool"] = {"running": draw.STATE["running"],
@@ -252,7 +221,7 @@ def draw_lines(img, top):
         ST["snaps"][name] = {"made": made, "message": draw.STATE["last_snap"],
                              "uid": photo().lines_2d[photo().active_line_2d_index].uid if made else None}
         log(f"{name}: {draw.STATE['last_snap']}")
-    ST["reports_drawing"] = new_reports(before)
+    ST["reports_drawing"] = guilib.new_reports(before)
     # select nothing (a click on empty table) so that every line is drawn as unpaired / paired, not active
     gui.click(*map(int, screen_of(reg, size, (600, 30))))
     yield 1.0
@@ -274,22 +243,22 @@ def pair_and_solve(img, top):
         l3.p1, l3.p2 = tuple(world[name][0]), tuple(world[name][1])
         headless.pair_lines(p, uid, l3.uid)
     yield 1.0
-    top = yield from scan(img)
+    top = yield from guilib.scan(img)
     before = reports()
     solve = top.get("solve")
     if solve is None:
-        yield from scroll(img, 'DOWN')
-        solve = need((yield from scan(img)), "solve")
-    yield from press_op(solve, "solve (tool running)", before)
+        yield from guilib.scroll(img, 'DOWN')
+        solve = need((yield from guilib.scan(img)), "solve")
+    yield from guilib.press_op(solve, "solve (tool running)", before)
     yield 0.8
-    ST["solve"] = {"reports": new_reports(before), "tool_running": mod("operators.draw").STATE["running"],
+    ST["solve"] = {"reports": guilib.new_reports(before), "tool_running": mod("operators.draw").STATE["running"],
                    "rms": photo().rms_px, "n_pairs": len(photo().pairs)}
     log(f"solve while the tool runs: {ST['solve']}")
     shot("solve_report_while_tool_runs")
-    yield from scroll(img, 'UP')
-    top = yield from scan(img)
+    yield from guilib.scroll(img, 'UP')
+    top = yield from guilib.scan(img)
     draw = mod("operators.draw")
-    yield from press(need(top, "draw_lines"), "drawing button (stop)", lambda: not draw.STATE["running"])
+    yield from guilib.press(need(top, "draw_lines"), "drawing button (stop)", lambda: not draw.STATE["running"])
     yield 1.0
     ST["stopped_by_button"] = not draw.STATE["running"]
     shot("tool_stopped_by_its_button")
@@ -299,12 +268,12 @@ def look_through(img, v3d):
     """Point 1: Look Through from the Image Editor's sidebar switches the 3D Viewport, framed."""
     r3d = v3d.spaces.active.region_3d
     ST["before_look"] = r3d.view_perspective
-    low = yield from scan_bottom(img)
+    low = yield from guilib.scan_bottom(img)
     before = reports()
-    yield from press(need(low, "look_through"), "look through (Image Editor)",
+    yield from guilib.press(need(low, "look_through"), "look through (Image Editor)",
                      lambda: r3d.view_perspective == 'CAMERA')
     yield 1.5
-    ST["look"] = dict(camera_fit(v3d, photo().camera), reports=new_reports(before))
+    ST["look"] = dict(camera_fit(v3d, photo().camera), reports=guilib.new_reports(before))
     log(f"look through: {ST['look']}")
     shot("look_through_from_image_editor")
 
@@ -312,16 +281,16 @@ def look_through(img, v3d):
 def bake_job(v3d):
     """Points 3 and 5: Project, then Bake from the file browser (beside the photo, named after the object) as a
     job; the UI keeps running; LinePose's report comes last."""
-    low = yield from scan_bottom(v3d)
+    low = yield from guilib.scan_bottom(v3d)
     before = reports()
-    yield from press_op(need(low, "project_photo"), "project photo", before)
+    yield from guilib.press_op(need(low, "project_photo"), "project photo", before)
     yield 2.0
-    ST["project"] = new_reports(before)
-    low = yield from scan_bottom(v3d)
+    ST["project"] = guilib.new_reports(before)
+    low = yield from guilib.scan_bottom(v3d)
     before = reports()
-    yield from press(need(low, "bake_texture"), "bake texture", lambda: file_browser() is not None)
+    yield from guilib.press(need(low, "bake_texture"), "bake texture", lambda: guilib.file_browser() is not None)
     yield 1.5
-    params = file_browser().spaces.active.params
+    params = guilib.file_browser().spaces.active.params
     ST["browser"] = {"directory": params.directory.decode() if isinstance(params.directory, bytes)
                      else params.directory, "filename": params.filename}
     shot("bake_file_browser")
@@ -332,13 +301,13 @@ def bake_job(v3d):
         ticks.append((time.perf_counter(), bpy.app.is_job_running('OBJECT_BAKE'), _job_step()))
         return None if ST.get("bake_done") else 0.2
     bpy.app.timers.register(tick, first_interval=0.2)
-    yield from choose_file(out, size=2048, margin=8)
+    yield from guilib.choose_file(out, size=2048, margin=8)
     took = yield from wait_bake(out, "bake_progress")
     ST["bake_done"] = True
     yield 1.0
     gaps = np.diff([t for t, _r, _s in ticks]) if len(ticks) > 1 else np.array([0.0])
     during = [i for i in range(1, len(ticks)) if ticks[i][1] and ticks[i - 1][1]]     # both while Cycles ran
-    rep = new_reports(before)
+    rep = guilib.new_reports(before)
     ST["bake"] = {"exists": os.path.isfile(out), "seconds": took, "n_ticks": len(ticks),
                   "ticks_during_cycles": len(during),
                   "max_gap_during_cycles": float(max((gaps[i - 1] for i in during), default=0.0)),
@@ -372,12 +341,13 @@ def wait_bake(out, shot_name, limit=240):
 def bake_cancel(v3d):
     """Point 3: Esc while Cycles bakes: cancelled, no file written, nothing changed."""
     fp = data_fingerprint()
-    low = yield from scan_bottom(v3d)
+    low = yield from guilib.scan_bottom(v3d)
     before = reports()
-    yield from press(need(low, "bake_texture"), "bake texture (to cancel)", lambda: file_browser() is not None)
+    yield from guilib.press(need(low, "bake_texture"), "bake texture (to cancel)",
+                            lambda: guilib.file_browser() is not None)
     yield 1.5
     out = os.path.join(os.path.dirname(PHOTO), "Board_cancelled.png")
-    yield from choose_file(out, size=2048, margin=8)
+    yield from guilib.choose_file(out, size=2048, margin=8)
     for _ in range(120):
         if bpy.app.is_job_running('OBJECT_BAKE'):
             break
@@ -392,7 +362,7 @@ def bake_cancel(v3d):
         yield 0.5
     yield 1.0
     ST["cancel"] = {"cycles_ran": cycles_ran, "exists": os.path.isfile(out),
-                    "unchanged": data_fingerprint() == fp, "reports": new_reports(before),
+                    "unchanged": data_fingerprint() == fp, "reports": guilib.new_reports(before),
                     "before": fp, "after": data_fingerprint()}
     log(f"cancel: {ST['cancel']}")
     shot("bake_cancelled")

@@ -84,6 +84,26 @@ def run_steps(steps, errors, finish, i=0):
         gui.later(lambda: run_steps(steps, errors, finish, i + 1), delay)
 
 
+def two_editor_layout():
+    """(generator) The window as the review scripts use it: Image Editor | 3D Viewport side by side, an Info
+    editor at the bottom (the reports), no Properties / Outliner, both sidebars open."""
+    for kind in ('PROPERTIES', 'OUTLINER', 'PROPERTIES'):
+        a = area(kind)
+        if a is not None:
+            with override(a):
+                bpy.ops.screen.area_close()
+            yield 0.7
+    area('DOPESHEET_EDITOR').type = 'INFO'
+    with override(area('VIEW_3D')):
+        bpy.ops.screen.area_split(direction='VERTICAL', factor=0.5)
+    yield 0.7
+    min((a for a in win().screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.x).type = 'IMAGE_EDITOR'
+    yield 0.7
+    for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
+        a.spaces.active.show_region_ui = True
+    yield 1.0
+
+
 def run_generator(gen, errors, finish):
     """Run a scenario generator: each value it yields is the seconds to wait before going on; at its end or on
     an exception (recorded in ``errors`` and printed) ``finish()`` runs."""

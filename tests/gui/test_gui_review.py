@@ -7,14 +7,12 @@ tests/artifacts/gui/review/ (not committed). Asserts on the data after each clic
 Info editor and that the console shows no Python traceback.
 """
 
-import json
 import os
-import shutil
 import struct
 import zlib
 
 import pytest
-from test_gui_workflow import ART, _in_project, _run_gui, gui_inputs, pytestmark  # noqa: F401 (fixture, skip mark)
+from test_gui_workflow import gui_inputs, pytestmark, run_scenario  # noqa: F401 (fixture, skip mark)
 
 
 def _png_rgb(path):
@@ -64,15 +62,7 @@ def _errors(lines):
 
 
 def test_review_buttons_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
-    zip_path, _obj = gui_inputs
-    out_dir = os.path.join(ART, "review")
-    shutil.rmtree(out_dir, ignore_errors=True)
-    rc, out = _run_gui("tests/gui/gui_review.py", _in_project(zip_path), _in_project(out_dir), timeout=900)
-    assert "GUI-REVIEW-DONE" in out, out[-3000:]
-    assert "Traceback" not in out, out[-3000:]
-    with open(os.path.join(out_dir, "review.json")) as fh:
-        r = json.load(fh)
-    assert not r["errors"], r["errors"]
+    out_dir, r, _out = run_scenario(gui_inputs, "gui_review.py", "review", "review.json")
     st, rep = r["state"], r["reports"]
 
     # Solve (real click): the sample's 65 pairs, all inliers, sub-pixel fit; the click ran the operator

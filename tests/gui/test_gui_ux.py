@@ -5,11 +5,9 @@ Only with LINEPOSE_GUI_TESTS=1 and the blender-gui environment; skipped otherwis
 tests/artifacts/gui/ux/ (not committed). Asserts on what the window showed and the reports in the Info editor.
 """
 
-import json
 import os
-import shutil
 
-from test_gui_workflow import ART, _in_project, _run_gui, gui_inputs, pytestmark  # noqa: F401 (fixture, skip mark)
+from test_gui_workflow import gui_inputs, pytestmark, run_scenario  # noqa: F401 (fixture, skip mark)
 
 
 def _said(reports, text):
@@ -17,15 +15,7 @@ def _said(reports, text):
 
 
 def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
-    zip_path, _obj = gui_inputs
-    out_dir = os.path.join(ART, "ux")
-    shutil.rmtree(out_dir, ignore_errors=True)
-    rc, out = _run_gui("tests/gui/gui_ux.py", _in_project(zip_path), _in_project(out_dir), timeout=900)
-    assert "GUI-UX-DONE" in out, out[-3000:]
-    assert "Traceback" not in out, out[-3000:]
-    with open(os.path.join(out_dir, "ux.json")) as fh:
-        r = json.load(fh)
-    assert not r["errors"], r["errors"]
+    out_dir, r, _out = run_scenario(gui_inputs, "gui_ux.py", "ux", "ux.json")
     st = r["state"]
     # 2: Add Photo shows the photo, the whole of it beside the sidebar and filling the free part; choosing a
     # photo in the list shows it, fitted again

@@ -77,6 +77,22 @@ def _run_gui(script, *args, timeout=400):
     return proc.returncode, out
 
 
+def run_scenario(gui_inputs, script, name, result, timeout=900):
+    """Run tests/gui/<script> with the built zip into tests/artifacts/gui/<name>/ and check its console (done
+    marker, no traceback); returns (output directory, the parsed <result> JSON it wrote, the console)."""
+    zip_path, _obj = gui_inputs
+    out_dir = os.path.join(ART, name)
+    shutil.rmtree(out_dir, ignore_errors=True)
+    rc, out = _run_gui(f"tests/gui/{script}", _in_project(zip_path), _in_project(out_dir), timeout=timeout)
+    marker = "GUI-" + name.upper() + "-DONE"
+    assert marker in out, out[-3000:]
+    assert "Traceback" not in out, out[-3000:]
+    with open(os.path.join(out_dir, result)) as fh:
+        r = json.load(fh)
+    assert not r["errors"], r["errors"]
+    return out_dir, r, out
+
+
 def test_workflow_in_real_window(gui_inputs):
     zip_path, obj = gui_inputs
     out_dir = os.path.join(ART, "workflow")
