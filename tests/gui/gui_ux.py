@@ -311,6 +311,8 @@ def bake_job(v3d):
     ST["bake"] = {"exists": os.path.isfile(out), "seconds": took, "n_ticks": len(ticks),
                   "ticks_during_cycles": len(during),
                   "max_gap_during_cycles": float(max((gaps[i - 1] for i in during), default=0.0)),
+                  "median_gap_during_cycles": float(np.median([gaps[i - 1] for i in during])) if during else 0.0,
+                  "cycles_seconds": float(sum(gaps[i - 1] for i in during)),
                   "max_gap": float(gaps.max()), "steps": sorted({s for _t, _r, s in ticks if s}),
                   "ticks": [(round(t - ticks[0][0], 2), r, s) for t, r, s in ticks],
                   "reports": rep, "last_report": [x for x in rep if not x.startswith("bpy.ops.")][-1:]}

@@ -50,7 +50,9 @@ def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     # 3: the bake ran as a job: the UI kept running during Cycles' bake (timer ticks, no long gap), the steps
     # were shown, and LinePose's report is the last one, after Cycles' "Baking map saved ..."
     b = st["bake"]
-    assert b["exists"] and b["ticks_during_cycles"] >= 3 and b["max_gap_during_cycles"] < 1.5, b
+    # (the UI ticks every ~0.5 s on the virtual screen's software GL; Cycles' own sync holds it a moment)
+    assert b["exists"] and b["ticks_during_cycles"] >= 5 and b["median_gap_during_cycles"] < 1.0, b
+    assert b["max_gap_during_cycles"] < 0.5 * b["cycles_seconds"], b
     assert {"depth map 1/1 (chessboard.jpg)", "baking", "writing images"} <= set(b["steps"]), b["steps"]
     assert b["last_report"] and b["last_report"][0].startswith("Baked 1 photo(s) into"), b["reports"]
     i_cycles = max(i for i, x in enumerate(b["reports"]) if "Baking map saved" in x)
@@ -63,5 +65,6 @@ def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     shots = sorted(f for f in os.listdir(out_dir) if f.endswith(".png") and f[:2].isdigit())
     assert len(shots) >= 10, shots
     print(f"\nGUI ux: photo fill {a['fit']['fill']:.2f}, camera frame fill {lk['fill']:.2f}, bake {b['seconds']} s "
-          f"with {b['ticks_during_cycles']} UI ticks during Cycles (max gap {b['max_gap_during_cycles']:.2f} s); "
+          f"with {b['ticks_during_cycles']} UI ticks during {b['cycles_seconds']:.1f} s of Cycles (median gap "
+          f"{b['median_gap_during_cycles']:.2f} s, max {b['max_gap_during_cycles']:.2f} s); "
           f"bowed lines {bowed}")
