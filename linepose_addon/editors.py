@@ -8,7 +8,8 @@
 
 Both take a context for its window manager and return what they changed, so the operators can report it. Fitting
 needs the regions' sizes, which a new area only has once drawn: the framing runs from a timer, right after the
-current event (:func:`later`).
+current event (:func:`later`), and only if the view was not changed meanwhile (a script or the user framing it
+their own way keeps that).
 """
 
 from dataclasses import dataclass
@@ -133,6 +134,13 @@ def frame_image(window, area) -> None:
     area.tag_redraw()
 
 
+def _frame_image_unless_moved(window, area, img, zoom):
+    """:func:`frame_image`, unless the editor shows another image now or its zoom was changed since ``zoom``."""
+    space = area.spaces.active
+    if space.image == img and tuple(space.zoom) == zoom:
+        frame_image(window, area)
+
+
 def show_photo(context, photo, frame=True) -> int:
     """Show the photo's image in every Image Editor of the windows whose image is not pinned; those that showed
     another image (or none) are framed after the current event. Returns how many editors show it now."""
@@ -147,7 +155,7 @@ def show_photo(context, photo, frame=True) -> int:
                 continue
             space.image = img
             if frame:
-                later(frame_image, window, area)
+                later(_frame_image_unless_moved, window, area, img, tuple(space.zoom))
         shown += 1
     return shown
 
@@ -172,11 +180,17 @@ def _zoom_from_factor(fac):
     return 50.0 * (2.0 * fac ** 0.5 - 2 ** 0.5)
 
 
-def frame_camera(window, area, scene, cam) -> None:
+def _camera_view(r3d):
+    return r3d.view_perspective, round(r3d.view_camera_zoom, 4), tuple(round(v, 6) for v in r3d.view_camera_offset)
+
+
+def frame_camera(window, area, scene, cam, view=None) -> None:
     """Centre the camera frame in the 3D Viewport (View → Cameras → Frame Camera Bounds); after the redraw,
-    :func:`_fit_camera_frame` fits it into the part of the region its sidebar and toolbar leave free."""
+    :func:`_fit_camera_frame` fits it into the part of the region its sidebar and toolbar leave free. With
+    ``view`` (:func:`_camera_view` when it was asked for), nothing happens if the view was changed since."""
     region = _main_region(area)
-    if region is None or area.spaces.active.region_3d is None or region.width <= 1:
+    r3d = area.spaces.active.region_3d
+    if region is None or r3d is None or region.width <= 1 or (view is not None and _camera_view(r3d) != view):
         return
     with bpy.context.temp_override(window=window, screen=window.screen, area=area, region=region):
         bpy.ops.view3d.view_center_camera()
@@ -228,6 +242,6 @@ def look_through(context, cam) -> int:
         if getattr(space, "use_local_camera", False):
             space.camera = cam
         space.region_3d.view_perspective = 'CAMERA'
-        later(frame_camera, window, area, scene, cam)
+        later(frame_camera, window, area, scene, cam, _camera_view(space.region_3d))
         n += 1
     return n

@@ -272,7 +272,7 @@ def _irls_line(pts, mag, c, dd):
 
 # --- curvature of the points along a line -----------------------------------------------------------------
 
-MIN_BOW_PX = 0.35       # smallest sagitta called a bow (px)
+MIN_BOW_PX = 0.5        # smallest sagitta called a bow (px): under it a bow hardly moves a pose
 MIN_BOW_SIGMAS = 4.0    # ... and it must exceed this many standard deviations of its estimate
 _BOW_BAND_PX = 3.0      # edge points within this distance of a snapped line count for its bow
 _EDGE_CORR_PX = 2.5     # edge points closer than this along the line share their noise (σ ≈ 1 px smoothing)

@@ -49,7 +49,7 @@ def _arc_edge(sag, length=200.0, w=400, h=200, noise=0.02, seed=0, ss=6):
     return img + rng.normal(0, noise, img.shape), p1, p2
 
 
-@pytest.mark.parametrize("sag", [0.6, 1.0, 2.0])
+@pytest.mark.parametrize("sag", [0.8, 1.0, 2.0])
 def test_snapping_reports_the_bow_of_a_curved_edge(snap, sag):
     for seed in range(5):
         img, p1, p2 = _arc_edge(sag, seed=seed)
@@ -65,7 +65,7 @@ def test_straight_and_faintly_curved_edges_raise_no_alarm(snap):
         res = snap.refine_segment(img, p1, p2)
         assert res.snapped and not res.bow.significant and "bows" not in res.reason
         assert abs(res.bow.sagitta_px) < 0.1
-    img, p1, p2 = _arc_edge(0.2, seed=3)                 # under MIN_BOW_PX: not called a bow
+    img, p1, p2 = _arc_edge(0.3, seed=3)                 # under MIN_BOW_PX: not called a bow
     assert not snap.refine_segment(img, p1, p2).bow.significant
 
 
@@ -126,7 +126,7 @@ def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, chess
         a, b = pts[0] + rng.normal(0, 1.0, 2), pts[-1] + rng.normal(0, 1.0, 2)
         res = snap.refine_segment(arr, a, b)
         rows.append((name, true, res))
-        if abs(true) >= 0.6 and res.bow is not None:
+        if abs(true) >= 0.7 and res.bow is not None:
             assert res.bow.significant and "bows" in res.reason, (name, true, res.reason)
             assert res.bow.sagitta_px == pytest.approx(true, abs=0.25), (name, true, res.bow)
         elif abs(true) < 0.3:
