@@ -6,10 +6,10 @@
   sidebar and toolbar leave free (Blender's Frame All fits the whole region, also under an overlapping sidebar).
 - :func:`look_through`: every 3D Viewport of the windows looks through the camera, framed the same way.
 
-Both take a context for its window manager and return what they changed, so the operators can report it. Fitting
-needs the regions' sizes, which a new area only has once drawn: the framing runs from a timer, right after the
-current event (:func:`later`), and only if the view was not changed meanwhile (a script or the user framing it
-their own way keeps that).
+Both take a context for its window manager and return what they changed, so the operators can report it. The
+photo is framed at once (the Image Editor's zoom and pan follow from its region's size and the image); the camera
+frame is fitted after the next redraw (it is measured on the screen), from a timer (:func:`later`) that leaves the
+view alone if it was changed meanwhile (a script or the user framing it their own way keeps that).
 """
 
 from dataclasses import dataclass
@@ -134,16 +134,9 @@ def frame_image(window, area) -> None:
     area.tag_redraw()
 
 
-def _frame_image_unless_moved(window, area, img, zoom):
-    """:func:`frame_image`, unless the editor shows another image now or its zoom was changed since ``zoom``."""
-    space = area.spaces.active
-    if space.image == img and tuple(space.zoom) == zoom:
-        frame_image(window, area)
-
-
 def show_photo(context, photo, frame=True) -> int:
     """Show the photo's image in every Image Editor of the windows whose image is not pinned; those that showed
-    another image (or none) are framed after the current event. Returns how many editors show it now."""
+    another image (or none) are framed (:func:`frame_image`). Returns how many editors show it now."""
     img = getattr(photo, "image", None)
     if img is None:
         return 0
@@ -155,7 +148,7 @@ def show_photo(context, photo, frame=True) -> int:
                 continue
             space.image = img
             if frame:
-                later(_frame_image_unless_moved, window, area, img, tuple(space.zoom))
+                frame_image(window, area)
         shown += 1
     return shown
 
@@ -184,21 +177,21 @@ def _camera_view(r3d):
     return r3d.view_perspective, round(r3d.view_camera_zoom, 4), tuple(round(v, 6) for v in r3d.view_camera_offset)
 
 
-def frame_camera(window, area, scene, cam, view=None) -> None:
+def frame_camera(window, area, scene, cam) -> None:
     """Centre the camera frame in the 3D Viewport (View → Cameras → Frame Camera Bounds); after the redraw,
-    :func:`_fit_camera_frame` fits it into the part of the region its sidebar and toolbar leave free. With
-    ``view`` (:func:`_camera_view` when it was asked for), nothing happens if the view was changed since."""
+    :func:`_fit_camera_frame` fits it into the part of the region its sidebar and toolbar leave free (unless the
+    view was changed meanwhile)."""
     region = _main_region(area)
     r3d = area.spaces.active.region_3d
-    if region is None or r3d is None or region.width <= 1 or (view is not None and _camera_view(r3d) != view):
+    if region is None or r3d is None or region.width <= 1:
         return
     with bpy.context.temp_override(window=window, screen=window.screen, area=area, region=region):
         bpy.ops.view3d.view_center_camera()
     area.tag_redraw()
-    later(_fit_camera_frame, area, scene, cam, delay=0.15)
+    later(_fit_camera_frame, area, scene, cam, _camera_view(r3d), delay=0.15)
 
 
-def _fit_camera_frame(area, scene, cam) -> None:
+def _fit_camera_frame(area, scene, cam, view) -> None:
     """Scale and move the centred camera frame into the free part of the region.
 
     The frame and the camera's shift scale with the zoom factor about the region's centre while the view offset
@@ -207,7 +200,7 @@ def _fit_camera_frame(area, scene, cam) -> None:
     """
     region = _main_region(area)
     r3d = area.spaces.active.region_3d
-    if region is None or r3d is None or r3d.view_perspective != 'CAMERA':
+    if region is None or r3d is None or _camera_view(r3d) != view:
         return
     corners = _frame_corners(scene, cam, region, r3d)
     if corners is None:
@@ -232,7 +225,7 @@ def _fit_camera_frame(area, scene, cam) -> None:
 
 def look_through(context, cam) -> int:
     """Every 3D Viewport of the windows looks through ``cam`` (the scene camera, or the viewport's own camera
-    when it has "Local Camera" on), framed after the current event. Returns how many viewports do."""
+    when it has "Local Camera" on), framed (:func:`frame_camera`). Returns how many viewports do."""
     n = 0
     scene = context.scene
     for window, area in _areas(context, 'VIEW_3D'):
@@ -242,6 +235,6 @@ def look_through(context, cam) -> int:
         if getattr(space, "use_local_camera", False):
             space.camera = cam
         space.region_3d.view_perspective = 'CAMERA'
-        later(frame_camera, window, area, scene, cam, _camera_view(space.region_3d))
+        frame_camera(window, area, scene, cam)
         n += 1
     return n

@@ -85,7 +85,7 @@ def test_look_through_without_a_3d_viewport_says_why(scene, solved, capfd):
 
 def test_adding_or_choosing_a_photo_shows_it_in_the_image_editors(scene, capfd):
     """Point 2: Add Photo and a click in the photo list put the photo into the Image Editors (unless pinned);
-    the framing runs after the event (a timer: checked in the real window by tests/gui/test_gui_ux.py)."""
+    the framing beside the sidebar is checked in the real window by tests/gui/test_gui_ux.py."""
     area = _areas('VIEW_3D')[0]
     area.type = 'IMAGE_EDITOR'
     space = area.spaces.active
