@@ -152,7 +152,6 @@ class Idle:
             msg = f"Point pair not added: {exc}"
             state.say(msg)
             tool.report({'WARNING'}, msg)
-            context.workspace.status_text_set(msg + "   ·   " + keys.STATUS)
             redraw(context)
             return RUNNING
         pt = photo.points[i]
@@ -160,7 +159,6 @@ class Idle:
         msg = f"point pair P{i + 1} at ({pt.p2d[0]:.1f}, {pt.p2d[1]:.1f}) px ↔ {pt.source} vertex"
         state.say(msg)
         tool.report({'INFO'}, msg)
-        context.workspace.status_text_set(keys.STATUS)
         if pt.enabled:
             _solve_if_live(context.scene, photo)
         tool.changed(photo, "LinePose: add point pair")
@@ -272,8 +270,9 @@ class _LineDrag(Drag):
             state.say(live_solve(scene, photo))
 
     def _finish_line(self, tool, scene, photo, line, message):
-        """On release: snap (if on), solve (live, paired), one undo step."""
-        state.say(snap_line(scene, photo, line))
+        """On release: snap (if on; a refused snap or a bowing edge is also reported), solve (live, paired),
+        one undo step."""
+        state.say(snap_line(scene, photo, line, warn=lambda msg: tool.report({'WARNING'}, msg)))
         if line_is_paired(photo, line.uid):
             _solve_if_live(scene, photo)
         tool.changed(photo, message)

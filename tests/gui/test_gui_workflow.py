@@ -55,7 +55,8 @@ def _wait_for_free_screen(limit=600):
     t0 = time.time()
     while time.time() - t0 < limit:
         ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-        if not any("blender-gui run" in line for line in ps.splitlines()):
+        # (runs queued behind /work/notes/gui.lock show as "flock ... blender-gui run": they wait, not run)
+        if not any("blender-gui run" in line and "flock" not in line for line in ps.splitlines()):
             return
         time.sleep(3)
     pytest.fail("blender-gui is busy with another run")
@@ -70,6 +71,22 @@ def _run_gui(script, *args, timeout=400):
     with open(os.path.join(ART, os.path.basename(script) + ".log"), "w") as fh:
         fh.write(out)
     return proc.returncode, out
+
+
+def run_scenario(gui_inputs, script, name, result, timeout=900):
+    """Run tests/gui/<script> with the built zip into tests/artifacts/gui/<name>/ and check its console (done
+    marker, no traceback); returns (output directory, the parsed <result> JSON it wrote, the console)."""
+    zip_path, _obj = gui_inputs
+    out_dir = os.path.join(ART, name)
+    shutil.rmtree(out_dir, ignore_errors=True)
+    rc, out = _run_gui(f"tests/gui/{script}", _in_project(zip_path), _in_project(out_dir), timeout=timeout)
+    marker = "GUI-" + name.upper() + "-DONE"
+    assert marker in out, out[-3000:]
+    assert "Traceback" not in out, out[-3000:]
+    with open(os.path.join(out_dir, result)) as fh:
+        r = json.load(fh)
+    assert not r["errors"], r["errors"]
+    return out_dir, r, out
 
 
 def test_workflow_in_real_window(gui_inputs):
