@@ -23,6 +23,7 @@ into OUTDIR/photos) and a grid mesh of the board. Every step is a real click, dr
 Screenshots go to OUTDIR (look at them); OUTDIR/ux.json holds what was measured; "GUI-UX-DONE" at the end.
 """
 
+import importlib.util
 import json
 import os
 import sys
@@ -33,10 +34,18 @@ import gui
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), "blender"))
-import chessboard as cb  # noqa: E402  (tests/blender/chessboard.py: the photo and its lens)
-import guilib  # noqa: E402  (tests/gui/guilib.py, next to this script)
+
+
+def _load(name, path):
+    """A sibling module by its path (blender --python does not put this folder on sys.path)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = sys.modules[name] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+cb = _load("chessboard", os.path.join(os.path.dirname(HERE), "blender", "chessboard.py"))  # the photo and its lens
+guilib = _load("guilib", os.path.join(HERE, "guilib.py"))
 from guilib import area, need, override, region, reports, win  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
