@@ -16,3 +16,12 @@ tests/blender/test_clean_exit.py checks that registering and unregistering the a
 def is_camera_object(_self, obj) -> bool:
     """``poll`` of a PointerProperty to Object: only camera objects can be picked."""
     return obj.type == 'CAMERA'
+
+
+def active_photo_changed(settings, context) -> None:
+    """``update`` of ``LinePoseSettings.active_photo_index``: the Image Editors show the photo chosen in the list."""
+    from .editors import show_photo
+
+    i = settings.active_photo_index
+    if 0 <= i < len(settings.photos):
+        show_photo(context, settings.photos[i])

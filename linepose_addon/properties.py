@@ -27,7 +27,7 @@ from bpy.props import (
 )
 
 from ..solver import Intrinsics
-from .prop_callbacks import is_camera_object
+from .prop_callbacks import active_photo_changed, is_camera_object
 
 
 class LinePoseLine2D(bpy.types.PropertyGroup):
@@ -199,17 +199,9 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     std_focal: FloatProperty(name="σ Focal", subtype='PIXEL', description="Standard deviation of the focal length")
 
 
-def _active_photo_changed(settings, context):
-    from .editors import show_photo  # (UI only: the Image Editors show the photo chosen in the list)
-
-    i = settings.active_photo_index
-    if 0 <= i < len(settings.photos):
-        show_photo(context, settings.photos[i])
-
-
 class LinePoseSettings(bpy.types.PropertyGroup):
     photos: CollectionProperty(type=LinePosePhoto)
-    active_photo_index: IntProperty(name="Active Photo", default=0, update=_active_photo_changed)
+    active_photo_index: IntProperty(name="Active Photo", default=0, update=active_photo_changed)
     snap_edges: BoolProperty(name="Snap to Edges", default=True,
                              description="Refine drawn line endpoints to image edges")
     live_solve: BoolProperty(name="Live Solve", default=False,

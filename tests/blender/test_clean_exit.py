@@ -72,3 +72,26 @@ def test_from_repo_bad_input_exits_2(tmp_path, script, bad, message):
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert lines and message in lines[-1] and "Traceback" not in proc.stderr, proc.stderr
     assert not os.path.exists(args["--save"])
+
+
+@pytest.mark.usefixtures("scene")
+def test_every_property_callback_lives_in_prop_callbacks(linepose):
+    """Every ``poll=`` / ``update=`` / ``get=`` / ``set=`` of the add-on's properties is a function of
+    prop_callbacks (which imports nothing), so no kept PropertyGroup class reaches ``bpy`` after unregister.
+    The exit check above catches a violation only on Blender 4.2 / 4.5; this one on every line."""
+    import importlib
+
+    import bpy
+
+    props = importlib.import_module(linepose.__name__ + ".linepose_addon.properties")
+    found = []
+    for cls in props.CLASSES:
+        for name, deferred in cls.__annotations__.items():
+            for key in ("poll", "update", "get", "set"):
+                fn = getattr(deferred, "keywords", {}).get(key)
+                if fn is not None:
+                    found.append((cls.__name__, name, key, fn.__module__))
+    assert found, "no callbacks found: the scan itself is broken"
+    wrong = [f for f in found if not f[3].endswith(".prop_callbacks")]
+    assert not wrong, wrong
+    assert bpy.types.Scene.linepose  # (the add-on is registered while scanning)
