@@ -17,7 +17,18 @@ Prints, with every baseline measured in the same run:
    (texels within ``--seam-px`` of a single-photo coverage boundary inside the other photo's coverage) next to
    the PSNR of the whole bake;
 4. speed: projection + bake of one photo at ``--speed-size``² vs a plain Cycles EMIT bake of the same object at
-   the same size (median of ``--repeat``); target <= 1.5x.
+   the same size (median of ``--repeat``); target <= 1.5x;
+5. several photos, one texture: the two photos with the second one darkened and its white balance shifted by
+   ``--gains`` (linear RGB, saved as an 8-bit PNG), baked by today's blend (the Cycles bake of the live projection
+   material: plain weighted blend, no leveling), by LinePose's bake with leveling off and with leveling on (the
+   default), and the equal-exposure bakes. Per bake: seam ΔE — the mean CIELAB ΔE (1976) between 4-neighbour
+   texels whose dominant photo differs (largest blending weight; for today's blend the node group's Weight),
+   minus the same on the true texture ("excess"); PSNR against the true texture after one global per-channel
+   gain fitted by least squares in linear RGB (the overall exposure and white balance are the reference
+   photo's, arbitrary); coverage; the gains found. Targets: seam ΔE excess <= 25 % of today's blend's on the
+   altered photos; PSNR within 0.5 dB of the equal-exposure bake; with equal exposures PSNR within 0.1 dB of
+   today's blend and the coverage identical; speed of projection + leveling + bake of the two photos at
+   ``--speed-size``² <= 2x a plain EMIT bake.
 """
 
 import argparse
@@ -47,7 +58,8 @@ def _args(argv):
                    help="world line of a pair: the whole mesh edge or only its visible piece")
     p.add_argument("--ml-reference", action="store_true",
                    help="also bake from the pose refined on the ML line cost (needs SciPy; reference only)")
-    p.add_argument("--sections", default="1234", help="which figures to measure, e.g. 14")
+    p.add_argument("--sections", default="12345", help="which figures to measure, e.g. 14")
+    p.add_argument("--gains", default="0.55,0.5,0.42", help="linear RGB gains of the altered second photo (5.)")
     p.add_argument("--sample", default=SAMPLE, help="sample folder (made by make_sample.py)")
     p.add_argument("--out", default=None, help="folder for the baked PNGs (default: a temporary folder)")
     return p.parse_args(argv[1:])
@@ -243,8 +255,182 @@ def main(argv):
     best = min(t_lp) / min(t_base) if t_lp else float("nan")
     print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: the "
           f"fastest run is the least disturbed) (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
+    if "5" in a.sections:
+        several_photos(a, bpy, np, bake, projection, scene, obj, [tv, tv2], T, islands, out)
     print(f"\noutputs in {out}", flush=True)
     return 0
+
+
+# === 5. several photos ==================================================================================
+
+SENTINEL = 1000.0  # emitted by the Cycles bakes below where nothing is painted (colours are <= 1)
+
+
+def altered_photo(bpy, np, bake, view, gains, path):
+    """The view's photo times ``gains`` in linear RGB, written as an 8-bit sRGB PNG at ``path`` and loaded."""
+    img = view.image
+    w, h = img.size
+    px = np.empty(w * h * 4, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, 4)
+    lin = bake.srgb_decode(px[..., :3].astype(np.float64)) * np.asarray(gains)
+    out = bpy.data.images.new("altered " + view.name, w, h, alpha=False)
+    q = np.ones((h, w, 4), np.float32)
+    q[..., :3] = bake.srgb_bytes(lin) / np.float32(255.0)
+    out.pixels.foreach_set(q.ravel())
+    out.filepath_raw = path
+    out.file_format = 'PNG'
+    out.save()
+    bpy.data.images.remove(out)
+    return bpy.data.images.load(path)
+
+
+def cycles_blend(bpy, np, projection, scene, obj, views, size, with_weights=False):
+    """Today's blend: a Cycles EMIT bake of the live projection material (SENTINEL where no photo sees the
+    texel). Returns (size, size, 3) linear colours, or with ``with_weights`` (n, size, size) node-group weights."""
+    import make_sample
+
+    groups = projection.build_views(views)
+    outs = []
+    for k in (range(len(views)) if with_weights else [None]):
+        def build(nt, sock, k=k):
+            if k is None:
+                color, unc = projection.blend_nodes(nt, groups)
+                add = nt.nodes.new("ShaderNodeVectorMath")
+                add.operation = 'MULTIPLY_ADD'
+                nt.links.new(unc, add.inputs[0])
+                add.inputs[1].default_value = (SENTINEL,) * 3
+                nt.links.new(color, add.inputs[2])
+                nt.links.new(add.outputs[0], sock)
+            else:
+                g = nt.nodes.new("ShaderNodeGroup")
+                g.node_tree = groups[k]
+                comb = nt.nodes.new("ShaderNodeCombineXYZ")
+                nt.links.new(g.outputs["Weight"], comb.inputs[0])
+                nt.links.new(comb.outputs[0], sock)
+        mat = make_sample.emission_material("bench blend", build)
+        img = bpy.data.images.new("bench blend", size, size, alpha=True, float_buffer=True)
+        img.colorspace_settings.is_data = True
+        img.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
+        make_sample.bake_into(scene, obj, mat, img, "EMIT", 16, "UVMap")
+        px = np.empty(size * size * 4, np.float32)
+        img.pixels.foreach_get(px)
+        outs.append(px.reshape(size, size, 4)[..., :3].copy() if k is None else px.reshape(size, size, 4)[..., 0])
+        bpy.data.materials.remove(mat)
+        bpy.data.images.remove(img)
+    for ng in groups:
+        for n in ng.nodes:
+            if getattr(n, "image", None) is not None and n.image.name.startswith(projection.DEPTH_PREFIX):
+                bpy.data.images.remove(n.image)
+        bpy.data.node_groups.remove(ng)
+    return np.stack(outs) if with_weights else outs[0]
+
+
+def lab(np, linear):
+    """CIELAB (D65) of linear sRGB / Rec. 709 colours (..., 3)."""
+    M = np.array([[0.4124564, 0.3575761, 0.1804375], [0.2126729, 0.7151522, 0.0721750],
+                  [0.0193339, 0.1191920, 0.9503041]])
+    xyz = np.asarray(linear, dtype=np.float64) @ M.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(np.maximum(xyz, 0)), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]), 200 * (f[..., 1] - f[..., 2])], -1)
+
+
+def seam_delta_e(np, L_bake, L_true, dominant, covered):
+    """(mean ΔE76 of the bake, of the truth) over 4-neighbour texel pairs, both covered, whose dominant photos
+    differ; and the number of pairs."""
+    d_b, d_t = [], []
+    for axis in (0, 1):
+        a = [slice(None), slice(None)]
+        b = [slice(None), slice(None)]
+        a[axis], b[axis] = slice(0, -1), slice(1, None)
+        a, b = tuple(a), tuple(b)
+        m = covered[a] & covered[b] & (dominant[a] != dominant[b]) & (dominant[a] >= 0) & (dominant[b] >= 0)
+        d_b.append(np.linalg.norm(L_bake[a][m] - L_bake[b][m], axis=-1))
+        d_t.append(np.linalg.norm(L_true[a][m] - L_true[b][m], axis=-1))
+    d_b, d_t = np.concatenate(d_b), np.concatenate(d_t)
+    return float(d_b.mean()), float(d_t.mean()), len(d_b)
+
+
+def psnr_one_gain(np, bake, linear, T, mask):
+    """PSNR (sRGB codes in [0, 1]) of the bake against the true texture T after the per-channel gain that best
+    maps the bake's linear colours onto T's (least squares), and that gain."""
+    Tl = bake.srgb_decode(T[mask])
+    B = linear[mask].astype(np.float64)
+    g = np.sum(B * Tl, axis=0) / np.maximum(np.sum(B * B, axis=0), 1e-30)
+    enc = np.round(bake.srgb_encode(B * g) * 255) / 255
+    return 10 * np.log10(1.0 / max(float(np.mean((enc - T[mask]) ** 2)), 1e-12)), g
+
+
+def several_photos(a, bpy, np, bake, projection, scene, obj, views, T, islands, out):
+    N = a.size
+    gains = tuple(float(v) for v in a.gains.split(","))
+    dark = projection.PhotoView(name="photo2", image=altered_photo(bpy, np, bake, views[1], gains,
+                                                                    os.path.join(out, "photo2_altered.png")),
+                                camera=views[1].camera)
+    sets = {"equal": [views[0], views[1]], "altered": [views[0], dark]}
+    L_true = lab(np, bake.srgb_decode(T))
+    plain = projection.ProjectionOptions(sharpness=1.0)
+    rows = {}
+    for which, vs in sets.items():
+        # today's blend (Cycles) and its dominant photo (largest node-group weight)
+        lin = cycles_blend(bpy, np, projection, scene, obj, vs, N)
+        w = cycles_blend(bpy, np, projection, scene, obj, vs, N, with_weights=True)
+        covered = islands & (lin[..., 0] < SENTINEL * 0.5)
+        dom = np.where(covered, np.argmax(w, axis=0), -1)
+        rows[("today's blend (Cycles)", which)] = (lin, covered, dom, None)
+        for label, opt in (("LinePose, leveling off", bake.BakeOptions(
+                size=N, projection=plain, leveling=bake.LevelOptions(enabled=False))),
+                           ("LinePose (leveling, selection)", bake.BakeOptions(
+                size=N, leveling=bake.LevelOptions(reference=views[0].name)))):
+            r = bake.bake_photos(scene, obj, vs, os.path.join(out, f"five_{which}_{label[:12].strip()}.png"), opt)
+            rows[(label, which)] = (r.linear, r.covered, r.dominant, r.leveling)
+    print(f"\n5. several photos, one texture (true cameras, {N}x{N}; 'altered': photo2 x({', '.join(map(str, gains))}) "
+          "in linear RGB, 8-bit PNG):")
+    print("   bake                            photos   seam dE  truth  excess  pairs   PSNR_1gain  coverage %  gains")
+    res = {}
+    for (label, which), (lin, covered, dom, lev) in rows.items():
+        de_b, de_t, n_pairs = seam_delta_e(np, lab(np, lin), L_true, dom, covered & islands)
+        p, _g = psnr_one_gain(np, bake, lin, T, covered)
+        res[(label, which)] = (de_b - de_t, p, covered)
+        g = lev.summary() if lev is not None and lev.photos[0].status != "off" else "-"
+        print(f"   {label:31s} {which:8s} {de_b:7.3f} {de_t:6.3f} {de_b - de_t:7.3f} {n_pairs:6d}   {p:9.2f}  "
+              f"{100 * covered.sum() / islands.sum():9.2f}   {g}")
+    today, new = "today's blend (Cycles)", "LinePose (leveling, selection)"
+    ex_t, ex_n = res[(today, "altered")][0], res[(new, "altered")][0]
+    ok1 = ex_n <= 0.25 * ex_t
+    print(f"   seam dE excess, altered photos: {ex_n:.3f} vs today's {ex_t:.3f} ({100 * ex_n / ex_t:.0f} %; "
+          f"target <= 25 %) -> {'PASS' if ok1 else 'FAIL'}")
+    p_alt, p_eq, p_eq_t = res[(new, "altered")][1], res[(new, "equal")][1], res[(today, "equal")][1]
+    print(f"   PSNR altered {p_alt:.2f} dB vs equal-exposure bake {p_eq:.2f} dB (today's blend {p_eq_t:.2f} dB): "
+          f"{p_alt - p_eq:+.2f} dB (target within 0.5 dB) -> {'PASS' if p_alt >= p_eq - 0.5 else 'FAIL'}")
+    cov_n, cov_t, cov_p = res[(new, "equal")][2], res[(today, "equal")][2], res[("LinePose, leveling off", "equal")][2]
+    print(f"   equal exposures: PSNR {p_eq:.2f} dB vs today's {p_eq_t:.2f} dB ({p_eq - p_eq_t:+.2f} dB, target >= -0.1)"
+          f" -> {'PASS' if p_eq >= p_eq_t - 0.1 else 'FAIL'}; coverage vs leveling off: "
+          f"{int((cov_n ^ cov_p).sum())} texels differ -> {'PASS' if not (cov_n ^ cov_p).any() else 'FAIL'}; "
+          f"vs the Cycles bake: {int((cov_n ^ cov_t).sum())} of {int(cov_t.sum())} (ties of the float32 shader at "
+          "the depth / angle thresholds)", flush=True)
+    speed_several(a, bpy, np, bake, projection, scene, obj, sets["altered"], out)
+
+
+def speed_several(a, bpy, np, bake, projection, scene, obj, views, out):
+    S = a.speed_size
+    t_new, t_base, t_today = [], [], []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        bake.bake_photos(scene, obj, views, os.path.join(out, "speed5.png"), bake.BakeOptions(size=S))
+        t_new.append(time.perf_counter() - t)
+        t_base.append(plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain5.png"))[0])
+        if len(t_today) < 2:
+            t = time.perf_counter()
+            cycles_blend(bpy, np, projection, scene, obj, views, S)
+            t_today.append(time.perf_counter() - t)
+    m_new, m_base = statistics.median(t_new), statistics.median(t_base)
+    print(f"   speed at {S}x{S}, two photos (median of {a.repeat}): projection + leveling + bake + PNG {m_new:.2f} s "
+          f"(runs: {', '.join(f'{x:.2f}' for x in t_new)}); plain EMIT bake + PNG {m_base:.2f} s "
+          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); today's Cycles blend (bake only) "
+          f"{statistics.median(t_today):.2f} s")
+    print(f"   ratio {m_new / m_base:.2f}x of the medians, {min(t_new) / min(t_base):.2f}x of the fastest runs "
+          f"(target <= 2x) -> {'PASS' if m_new / m_base <= 2.0 else 'FAIL'}", flush=True)
 
 
 def ml_refine(np, R, t, K, pairs):

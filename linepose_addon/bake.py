@@ -1,13 +1,31 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Bake the projected photo(s) into the object's own UV layout (headless-safe: no UI calls).
+"""Bake the photo(s) into the object's own UV layout (headless-safe: no UI calls, nothing in the scene changed).
 
-One Cycles EMIT bake (CPU) of a temporary material that blends every photo's projection group (see
-projection.py: perspective-correct, occlusion-aware, weighted by visibility, view angle and resolution on the
-surface, feathered seams). Texels no photo sees get a sentinel value in the float bake and become the fill
-colour; the coverage mask (optional PNG) marks the texels inside UV islands that some photo covers. The result
-is written as an 8-bit sRGB PNG (colours are converted from scene-linear with the sRGB curve, so a pixel of an
-sRGB photo comes back with the value it had). The object's materials, the render / bake settings, the
-selection and the active UV map are restored afterwards, also on failure.
+How it works
+------------
+The bake evaluates, with NumPy, the same projection the live projection material shows (projection.py and
+texture/sampling.py), at every texel instead of every shading point:
+
+1. **Texels.** The UV triangles of the evaluated mesh are rasterised at the texel centres
+   (``texture.texels``): each texel inside a UV island gets its world-space surface point and true normal —
+   where Cycles' bake would evaluate a shader.
+2. **Photos.** For every photo: its depth map (occlusion), then at every texel whether it sees it, its colour
+   there and its weights (``texture.sampling``: frame-border and depth-edge feathering, view angle, resolution
+   on the surface), term for term as the projection node group computes them.
+3. **Leveling** (``BakeOptions.leveling``, on by default; ``texture.leveling``): per-photo colour gains from
+   the texels two photos both see, one photo kept as the reference, and smooth local corrections where they
+   overlap, so a darker or bluer photo no longer leaves its region darker or a seam where it meets another.
+4. **View selection and blend** (``texture.composite``): the photo that sees a texel best dominates it
+   (``ProjectionOptions.sharpness``); ``BakeResult.dominant`` tells which photo that is.
+5. **Writing.** Texels no photo sees get the fill colour, the UV islands are extended by ``margin`` texels
+   ("Extend" margin), and the texture is saved as an 8-bit sRGB PNG through Blender's own colour conversion
+   (so a pixel of an sRGB photo comes back with the value it had); the coverage mask is optional.
+
+Why not a Cycles bake of the projection material: at 2048² a Cycles bake costs seconds whatever it shades, and
+the projection shader of each photo adds as much again, so two photos took about four plain EMIT bakes. The
+NumPy evaluation touches each texel once per photo that sees it, and it hands the leveling every photo's colour
+and weight at every texel, which a bake pass of three colour channels cannot. Nothing in the scene is changed:
+no render settings, materials or selection are touched (only the PNG is written and loaded as an image).
 """
 
 from __future__ import annotations
@@ -20,17 +38,21 @@ import bpy
 import numpy as np
 
 from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
-from .texture.common import DEPTH_PREFIX, BakeError, ProjectionOptions
+from .texture.common import BakeError, ProjectionOptions
+from .texture.composite import blend_views
+from .texture.leveling import Leveling, LevelOptions, block_of, level_photos, unlevelled
 from .texture.materials import new_node_material
-from .texture.nodes import blend_nodes, build_views
+from .texture.sampling import view_texels
+from .texture.texels import TexelGeometry, extend_margin, footprint_points, texel_geometry
 from .texture.uv import ensure_uv_map, smart_uv_project, uv_island_mask
-from .texture.views import PhotoView, check_view
+from .texture.views import PhotoView, check_view, photo_pixels, view_camera
 
 __all__ = [
-    "SENTINEL",
     "BakeError",
     "BakeOptions",
     "BakeResult",
+    "LevelOptions",
+    "Leveling",
     "bake_photos",
     "ensure_uv_map",
     "save_linear_png",
@@ -42,8 +64,6 @@ __all__ = [
     "uv_island_mask",
 ]
 
-SENTINEL = 1000.0  # emitted where no photo sees the surface (photo colours are <= 1)
-
 
 @dataclass
 class BakeOptions:
@@ -52,9 +72,10 @@ class BakeOptions:
     fill_color: tuple = (0.5, 0.5, 0.5, 1.0)  # sRGB colour of texels no photo sees
     uv_map: str | None = None                # default: the active render UV map
     smart_uv: bool = False                   # create a UV map with Smart UV Project when there is none
-    samples: int = 1                         # Cycles samples per texel
+    samples: int = 1                         # points per texel: 1 = its centre; more are spread over it, averaged
     mask_path: str | None = None             # also save the coverage mask (white = covered) here
     projection: ProjectionOptions = field(default_factory=ProjectionOptions)
+    leveling: LevelOptions = field(default_factory=LevelOptions)
 
 
 @dataclass
@@ -69,6 +90,8 @@ class BakeResult:
     linear: np.ndarray          # (size, size, 3) float32, scene-linear baked colours (fill where uncovered)
     uv_map: str
     seconds: float
+    dominant: np.ndarray        # (size, size) int16: index in ``views`` of the photo dominating each texel, -1
+    leveling: Leveling          # gains / status per photo (``leveling.summary()``: one line for a report)
 
 
 def _check_path(path: str | None, what: str) -> None:
@@ -85,7 +108,7 @@ def _check_path(path: str | None, what: str) -> None:
 
 
 def _check_bakeable(obj) -> None:
-    """BakeError unless Cycles can bake the mesh ``obj`` as it is (faces, Object Mode, in the view layer)."""
+    """BakeError unless the mesh ``obj`` can be baked as it is (faces, Object Mode, in the view layer)."""
     if len(obj.data.polygons) == 0:
         raise BakeError(f"Object '{obj.name}' has no faces to bake")
     if obj.mode != 'OBJECT':
@@ -109,91 +132,6 @@ def _check(obj, views, out_path, opt: BakeOptions):
     _check_path(out_path, "texture")
     _check_path(opt.mask_path, "mask")
     _check_bakeable(obj)
-
-
-def _bake_material(groups, target):
-    mat = new_node_material("LinePose Bake (temporary)")
-    nt = mat.node_tree
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    color, uncovered = blend_nodes(nt, groups)
-    # colour + uncovered · SENTINEL: > SENTINEL/2 exactly where no photo sees the texel
-    add = nt.nodes.new("ShaderNodeVectorMath")
-    add.operation = 'MULTIPLY_ADD'
-    nt.links.new(uncovered, add.inputs[0])
-    add.inputs[1].default_value = (SENTINEL,) * 3
-    nt.links.new(color, add.inputs[2])
-    em = nt.nodes.new("ShaderNodeEmission")
-    em.inputs["Strength"].default_value = 1.0
-    nt.links.new(add.outputs[0], em.inputs["Color"])
-    nt.links.new(em.outputs[0], out.inputs["Surface"])
-    tex = nt.nodes.new("ShaderNodeTexImage")
-    tex.image = target
-    tex.location = (-300, 300)
-    for n in nt.nodes:
-        n.select = False
-    tex.select = True
-    nt.nodes.active = tex
-    return mat
-
-
-class _State:
-    """Everything the bake touches, to put back afterwards."""
-
-    def __init__(self, scene, obj):
-        self.scene, self.obj = scene, obj
-        r, c, b = scene.render, scene.cycles, scene.render.bake
-        self.render = {"engine": r.engine}
-        self.cycles = {k: getattr(c, k) for k in ("device", "samples", "use_denoising", "use_adaptive_sampling")}
-        self.bake = {k: getattr(b, k) for k in ("margin", "use_clear", "target", "use_selected_to_active",
-                                                 "margin_type")}
-        self.slots = [(s.link, s.material) for s in obj.material_slots]
-        self.n_data_mats = len(obj.data.materials)
-        vl = bpy.context.view_layer
-        self.active = vl.objects.active
-        self.selected = [o for o in vl.objects if o.select_get()]
-        self.hide = (obj.hide_get(), obj.hide_render, obj.hide_viewport)
-        self.active_uv = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
-        self.image_editors = _image_editor_images()
-
-    def restore(self):
-        scene, obj = self.scene, self.obj
-        scene.render.engine = self.render["engine"]
-        for k, v in self.cycles.items():
-            setattr(scene.cycles, k, v)
-        for k, v in self.bake.items():
-            setattr(scene.render.bake, k, v)
-        while len(obj.data.materials) > self.n_data_mats:
-            obj.data.materials.pop()
-        for slot, (link, mat) in zip(obj.material_slots, self.slots):
-            slot.link = link
-            slot.material = mat
-        vl = bpy.context.view_layer
-        for o in vl.objects:
-            o.select_set(o in self.selected)
-        vl.objects.active = self.active
-        obj.hide_set(self.hide[0])
-        obj.hide_render, obj.hide_viewport = self.hide[1], self.hide[2]
-        if self.active_uv is not None and obj.data.uv_layers.get(self.active_uv) is not None:
-            obj.data.uv_layers.active = obj.data.uv_layers[self.active_uv]
-        # Cycles' bake puts the baked image (here the temporary target, removed afterwards) into the Image
-        # Editor of its context, which then shows nothing: give every Image Editor back what it showed
-        for space, image in self.image_editors:
-            try:
-                if space.image != image:
-                    space.image = image
-            except ReferenceError:  # the editor was closed meanwhile
-                pass
-
-
-def _image_editor_images() -> list:
-    """(SpaceImageEditor, image it shows) for every Image Editor of every window (none in background mode)."""
-    wm = getattr(bpy.context, "window_manager", None)
-    shown = []
-    for win in (wm.windows if wm is not None else ()):
-        for area in win.screen.areas:
-            if area.type == 'IMAGE_EDITOR':
-                shown.append((area.spaces.active, area.spaces.active.image))
-    return shown
 
 
 def _save_png(name: str, codes: np.ndarray, path: str) -> bpy.types.Image:
@@ -247,63 +185,12 @@ def save_linear_png(scene, img, path: str) -> None:
             setattr(owner, k, v)
 
 
-def _bake_target(size: int) -> bpy.types.Image:
-    """The temporary float image Cycles bakes into (SENTINEL where nothing is baked)."""
-    target = bpy.data.images.new("LinePose Bake Target (temporary)", width=size, height=size, alpha=True,
+def _save_texture(scene, px: np.ndarray, out_path: str) -> bpy.types.Image:
+    """Write the scene-linear pixels ``px`` (size, size, 4) as the sRGB PNG at ``out_path`` (through a
+    temporary float image); returns that PNG loaded as an image named after the file."""
+    size = px.shape[0]
+    target = bpy.data.images.new("LinePose Bake (temporary)", width=size, height=size, alpha=True,
                                  float_buffer=True)
-    target.colorspace_settings.is_data = True
-    target.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
-    return target
-
-
-def _cycles_bake(scene, obj, mat, uv_map: str, opt: BakeOptions) -> None:
-    """One Cycles CPU EMIT bake of ``obj`` with ``mat`` in every slot into ``uv_map`` (the caller's ``_State``
-    puts every setting touched here back)."""
-    scene.render.engine = 'CYCLES'
-    scene.cycles.device = 'CPU'
-    scene.cycles.samples = max(1, int(opt.samples))
-    scene.cycles.use_denoising = False
-    scene.cycles.use_adaptive_sampling = False
-    bake = scene.render.bake
-    bake.margin = int(opt.margin)
-    bake.margin_type = 'EXTEND'
-    bake.use_clear = True
-    bake.target = 'IMAGE_TEXTURES'
-    bake.use_selected_to_active = False
-    if not obj.material_slots:
-        obj.data.materials.append(None)
-    for slot in obj.material_slots:
-        slot.material = mat
-    vl = bpy.context.view_layer
-    obj.hide_set(False)
-    obj.hide_render = False
-    obj.hide_viewport = False
-    for o in vl.objects:
-        o.select_set(o == obj)
-    vl.objects.active = obj
-    obj.data.uv_layers.active = obj.data.uv_layers[uv_map]
-    try:
-        bpy.ops.object.bake(type='EMIT', margin=int(opt.margin), margin_type='EXTEND', use_clear=True,
-                            target='IMAGE_TEXTURES', uv_layer=uv_map)
-    except RuntimeError as exc:  # Cycles' own refusal (e.g. the object is not in the view layer)
-        raise BakeError(f"Cycles could not bake '{obj.name}': {str(exc).strip()}") from None
-
-
-def _remove_unused_groups(groups) -> None:
-    """Remove the projection groups (and their depth images) nothing else uses any more."""
-    for ng in groups:
-        if ng.users == 0:
-            for n in ng.nodes:
-                img = getattr(n, "image", None)
-                if img is not None and img.name.startswith(DEPTH_PREFIX) and img.users <= 1:
-                    n.image = None
-                    bpy.data.images.remove(img)
-            bpy.data.node_groups.remove(ng)
-
-
-def _save_texture(scene, target, px: np.ndarray, out_path: str) -> bpy.types.Image:
-    """Write the baked scene-linear pixels ``px`` (size * size * 4) through ``target`` (then removed) as the sRGB
-    PNG at ``out_path``; returns that PNG loaded as an image named after the file."""
     try:
         target.colorspace_settings.name = 'Linear Rec.709'
         target.pixels.foreach_set(px.ravel())
@@ -329,6 +216,130 @@ def _no_progress(_fraction, _message) -> None:
     return None
 
 
+def _mesh_triangles(obj, uv_map: str, depsgraph) -> tuple[np.ndarray, np.ndarray]:
+    """(uv (T, 3, 2), world positions (T, 3, 3)) of the triangles of ``obj``'s evaluated mesh."""
+    ev = obj.evaluated_get(depsgraph)
+    me = ev.to_mesh()
+    try:
+        me.calc_loop_triangles()
+        n = len(me.loop_triangles)
+        layer = me.uv_layers.get(uv_map)
+        if layer is None:
+            raise BakeError(f"The evaluated mesh of '{obj.name}' has no UV map '{uv_map}' (a modifier drops it?)")
+        loops = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("loops", loops)
+        verts = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("vertices", verts)
+        uv = np.empty(len(me.loops) * 2, dtype=np.float64)
+        layer.uv.foreach_get("vector", uv)
+        co = np.empty(len(me.vertices) * 3, dtype=np.float64)
+        me.vertices.foreach_get("co", co)
+    finally:
+        ev.to_mesh_clear()
+    M = np.array(obj.matrix_world, dtype=np.float64)
+    co = co.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3]
+    return uv.reshape(-1, 2)[loops].reshape(n, 3, 2), co[verts].reshape(n, 3, 3)
+
+
+def _no_progress(_fraction, _message) -> None:
+    return None
+
+
+def _texels(obj, uv_map: str, size: int, depsgraph) -> TexelGeometry:
+    """The texels of ``obj``'s evaluated mesh in ``uv_map`` as surface points (world space)."""
+    ev = obj.evaluated_get(depsgraph)
+    me = ev.to_mesh()
+    try:
+        me.calc_loop_triangles()
+        n = len(me.loop_triangles)
+        layer = me.uv_layers.get(uv_map)
+        if layer is None:
+            raise BakeError(f"The evaluated mesh of '{obj.name}' has no UV map '{uv_map}' (a modifier drops it?)")
+        loops = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("loops", loops)
+        verts = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("vertices", verts)
+        uv = np.empty(len(me.loops) * 2, dtype=np.float64)
+        layer.uv.foreach_get("vector", uv)
+        co = np.empty(len(me.vertices) * 3, dtype=np.float64)
+        me.vertices.foreach_get("co", co)
+    finally:
+        ev.to_mesh_clear()
+    M = np.array(obj.matrix_world, dtype=np.float64)
+    co = co.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3]
+    return texel_geometry(uv.reshape(-1, 2)[loops].reshape(n, 3, 2), co[verts].reshape(n, 3, 3), size)
+
+
+def _sample_offsets(geom: TexelGeometry, uv_world, samples: int) -> np.ndarray | None:
+    """(samples − 1, M, 3) further surface points per texel, spread over its footprint (R2 sequence), on the
+    plane of its triangle; None for one sample."""
+    if samples <= 1:
+        return None
+    J = uv_world[geom.triangle]  # (M, 2, 3): d(world)/d(texel x), d(world)/d(texel y)
+    g = 1.32471795724474602596
+    k = np.arange(1, samples)
+    ox, oy = (k / g) % 1.0 - 0.5, (k / g ** 2) % 1.0 - 0.5
+    return geom.position[None] + ox[:, None, None] * J[None, :, 0] + oy[:, None, None] * J[None, :, 1]
+
+
+def _texel_jacobians(obj, uv_map, size, depsgraph) -> np.ndarray:
+    """(T, 2, 3): world-space change per texel step in x and in y on each UV triangle."""
+    ev = obj.evaluated_get(depsgraph)
+    me = ev.to_mesh()
+    try:
+        me.calc_loop_triangles()
+        n = len(me.loop_triangles)
+        loops = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("loops", loops)
+        verts = np.empty(n * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("vertices", verts)
+        uv = np.empty(len(me.loops) * 2, dtype=np.float64)
+        me.uv_layers[uv_map].uv.foreach_get("vector", uv)
+        co = np.empty(len(me.vertices) * 3, dtype=np.float64)
+        me.vertices.foreach_get("co", co)
+    finally:
+        ev.to_mesh_clear()
+    M = np.array(obj.matrix_world, dtype=np.float64)
+    co = (co.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3])[verts].reshape(n, 3, 3)
+    t = uv.reshape(-1, 2)[loops].reshape(n, 3, 2) * size
+    D = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], axis=1)       # (T, 2 edges, 2 uv)
+    E = np.stack([co[:, 1] - co[:, 0], co[:, 2] - co[:, 0]], axis=1)   # (T, 2 edges, 3 world)
+    det = D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0]
+    ok = np.abs(det) > 1e-12
+    inv = np.zeros_like(D)
+    d = np.where(ok, det, 1.0)
+    inv[:, 0, 0], inv[:, 0, 1] = D[:, 1, 1] / d, -D[:, 0, 1] / d
+    inv[:, 1, 0], inv[:, 1, 1] = -D[:, 1, 0] / d, D[:, 0, 0] / d
+    return np.einsum("tij,tjk->tik", inv * ok[:, None, None], E)
+
+
+def _no_progress(_fraction, _message) -> None:
+    return None
+
+
+def _view_texels(views, geom, opt: BakeOptions, offsets, progress) -> list:
+    """What every photo sees of the texels (``sampling.ViewTexels``)."""
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    seen = []
+    for k, view in enumerate(views):
+        progress(0.05 + 0.6 * k / len(views), f"photo {view.name}")
+        cam = view_camera(view, depsgraph, opts=opt.projection)
+        seen.append(view_texels(geom.position, geom.normal, geom.plane, cam, photo_pixels(view), opt.projection,
+                                offsets))
+    return seen
+
+
+def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
+    names = [v.name for v in views]
+    lo = opt.leveling
+    if lo.reference is not None and lo.reference not in names:
+        raise BakeError(f"Reference photo '{lo.reference}' is not among the photos baked ({', '.join(names)})")
+    if not lo.enabled or len(views) < 2:
+        return unlevelled(names, "off" if not lo.enabled else "alone")
+    return level_photos(names, seen, block_of(geom.rows, geom.cols, geom.size, lo.grid), lo)
+
+
 def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
                 progress=None) -> BakeResult:
     """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
@@ -342,40 +353,40 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     progress = progress or _no_progress
     uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
     size = int(opt.size)
+    bpy.context.view_layer.update()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    progress(0.02, "texels")
+    uv, world = _mesh_triangles(obj, uv_map, depsgraph)
+    geom = texel_geometry(uv, world, size)
+    offsets = footprint_points(geom, uv, world, int(opt.samples)) if opt.samples > 1 else None
+    seen = _view_texels(views, geom, opt, offsets, progress)
+    progress(0.7, "leveling")
+    leveling = _level(views, geom, seen, opt)
+    factors = [leveling.factor(i, geom.rows[v.index], geom.cols[v.index], size) for i, v in enumerate(seen)]
+    blend = blend_views(len(geom.index), seen, opt.projection.sharpness, factors)
+    progress(0.85, "writing images")
 
-    progress(0.05, "depth maps")
-    groups = build_views(views, opt.projection)
-    progress(0.3, "baking")
-    target = _bake_target(size)
-    mat = _bake_material(groups, target)
-    state = _State(scene, obj)
-    try:
-        _cycles_bake(scene, obj, mat, uv_map, opt)
-        progress(0.85, "writing images")
-        px = np.empty(size * size * 4, dtype=np.float32)
-        target.pixels.foreach_get(px)
-    except BaseException:
-        bpy.data.images.remove(target)
-        raise
-    finally:
-        state.restore()
-        bpy.data.materials.remove(mat)
-        _remove_unused_groups(groups)
-
+    fill = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
+    px = np.empty((size * size, 4), dtype=np.float32)
+    px[:, :3] = fill
+    px[:, 3] = 1.0
+    px[geom.index[blend.covered], :3] = blend.colour[:, blend.covered].T
     px = px.reshape(size, size, 4)
-    linear = px[..., :3]  # (a view: the fill colour below shows in it too)
-    uncovered = linear[..., 0] > SENTINEL * 0.5
-    islands = uv_island_mask(obj, uv_map, size)
-    covered = islands & ~uncovered
-    # the fill colour where no photo sees the texel (emitted colours are >= 0 and the bake writes alpha = 1)
-    px[uncovered, :3] = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
-    image = _save_texture(scene, target, px, out_path)
+    islands = geom.mask()
+    extend_margin(px, islands, opt.margin)
+    covered = np.zeros(size * size, dtype=bool)
+    covered[geom.index[blend.covered]] = True
+    covered = covered.reshape(size, size)
+    dominant = np.full(size * size, -1, dtype=np.int16)
+    dominant[geom.index] = blend.dominant
+    image = _save_texture(scene, px, out_path)
     mask_path = _save_mask(covered, opt.mask_path)
     n_isl = int(islands.sum())
     progress(1.0, "done")
     return BakeResult(image=image, path=out_path, mask_path=mask_path,
                       coverage=float(covered.sum()) / max(n_isl, 1), n_island_texels=n_isl, covered=covered,
-                      islands=islands, linear=linear, uv_map=uv_map, seconds=time.perf_counter() - t0)
+                      islands=islands, linear=px[..., :3], uv_map=uv_map, seconds=time.perf_counter() - t0,
+                      dominant=dominant.reshape(size, size), leveling=leveling)
 
 
 def textured_material(obj, image, uv_map: str, name: str | None = None) -> bpy.types.Material:

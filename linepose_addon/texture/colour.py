@@ -38,6 +38,9 @@ def srgb_bytes(linear: np.ndarray) -> np.ndarray:
 
 
 def srgb_decode(c: np.ndarray) -> np.ndarray:
-    """sRGB-encoded -> scene-linear (float64)."""
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, np.power((c + 0.055) / 1.055, 2.4))
+    """sRGB-encoded -> scene-linear (float32 stays float32, anything else becomes float64)."""
+    c = np.asarray(c)
+    dt = np.dtype(np.float32) if c.dtype == np.float32 else np.dtype(np.float64)
+    c = c.astype(dt, copy=False)
+    return np.where(c <= dt.type(0.04045), c / dt.type(12.92),
+                    np.power((c + dt.type(0.055)) / dt.type(1.055), dt.type(2.4)))

@@ -10,9 +10,8 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .common import GROUP_PREFIX, ProjectionError, ProjectionOptions
-from .raster import perspective_coefficients
-from .views import PhotoView, camera_matrix, check_view, depth_image, view_matrix
+from .common import GROUP_PREFIX, ProjectionOptions
+from .views import PhotoView, camera_matrix, check_view, depth_image, view_parts
 
 
 class NodeBuilder:
@@ -58,17 +57,6 @@ class NodeBuilder:
 def _group_interface(ng):
     ng.interface.new_socket("Color", in_out='OUTPUT', socket_type='NodeSocketColor')
     ng.interface.new_socket("Weight", in_out='OUTPUT', socket_type='NodeSocketFloat')
-
-
-def _view_parts(view: PhotoView, A: np.ndarray):
-    """Split the view's world -> clip matrix ``A`` into the rigid view transform and the perspective
-    coefficients: (V (4, 4) world -> camera-local, (ax, bx, ay, by), see ``raster.perspective_coefficients``).
-    ProjectionError if the camera model is not a plain perspective."""
-    V = view_matrix(view)
-    try:
-        return V, perspective_coefficients(A @ np.linalg.inv(V))
-    except ValueError:
-        raise ProjectionError(f"Camera '{view.camera.name}' is not a plain perspective camera") from None
 
 
 def _camera_local(b: NodeBuilder, P, V: np.ndarray):
@@ -124,7 +112,7 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
         _group_interface(ng)
     ng.nodes.clear()
     b = NodeBuilder(ng)
-    V, (ax, bx, ay, by) = _view_parts(view, A)
+    V, (ax, bx, ay, by) = view_parts(view, A)
     C = np.array(view.camera.matrix_world.translation, dtype=np.float64)
 
     geo = b.node("ShaderNodeNewGeometry")

@@ -134,11 +134,13 @@ def _raster_one(buf, sx, sy, iw, a, box) -> None:
     np.copyto(sub, np.minimum(sub, 1.0 / np.where(inside, iwp, 1.0)), where=inside)
 
 
-def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
-    """(H, W) bool: pixel centres inside (or on an edge of) any of the screen triangles (T, 3) — scanline
-    spans of all triangles at once (row 0 = bottom, pixel centres at +0.5)."""
+def raster_spans(sx: np.ndarray, sy: np.ndarray, H: int, W: int):
+    """Scanline spans of the screen triangles (T, 3) over an (H, W) grid (row 0 = bottom, pixel centres at
+    +0.5): (row, first column, last column, triangle) int64 arrays, one entry per non-empty (triangle, row),
+    ordered by triangle. A pixel is in a span when its centre is inside the triangle or on an edge."""
+    empty = np.zeros(0, dtype=np.int64)
     if len(sx) == 0:
-        return np.zeros((H, W), dtype=bool)
+        return empty, empty, empty, empty
     r0 = np.maximum(np.ceil(sy.min(axis=1) - 0.5).astype(np.int64), 0)
     r1 = np.minimum(np.floor(sy.max(axis=1) - 0.5).astype(np.int64), H - 1)
     n = np.maximum(r1 - r0 + 1, 0)
@@ -159,11 +161,29 @@ def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
     c0 = np.maximum(np.ceil(xl - 0.5), 0)
     c1 = np.minimum(np.floor(xr - 0.5), W - 1)
     ok = np.isfinite(xl) & (c1 >= c0)
-    row, c0, c1 = row[ok], c0[ok].astype(np.int64), c1[ok].astype(np.int64)
+    return row[ok], c0[ok].astype(np.int64), c1[ok].astype(np.int64), tri[ok]
+
+
+def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
+    """(H, W) bool: pixel centres inside (or on an edge of) any of the screen triangles (T, 3) — scanline
+    spans of all triangles at once (row 0 = bottom, pixel centres at +0.5)."""
+    row, c0, c1, _tri = raster_spans(sx, sy, H, W)
     m = H * (W + 1)
     cover = (np.bincount(row * (W + 1) + c0, minlength=m)
              - np.bincount(row * (W + 1) + c1 + 1, minlength=m)).reshape(H, W + 1)
     return np.cumsum(cover, axis=1)[:, :W] > 0
+
+
+def raster_triangles(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
+    """(H, W) int64: the index of the screen triangle (T, 3) whose span holds each pixel centre, -1 where none
+    does (row 0 = bottom; the same pixels as ``raster_mask``). Where triangles overlap, one of them."""
+    out = np.full(H * W, -1, dtype=np.int64)
+    row, c0, c1, tri = raster_spans(sx, sy, H, W)
+    n = c1 - c0 + 1
+    start = row * W + c0
+    flat = np.repeat(start - (np.cumsum(n) - n), n) + np.arange(int(n.sum()))
+    out[flat] = np.repeat(tri, n)
+    return out.reshape(H, W)
 
 
 def depth_buffer(tris: np.ndarray, A: np.ndarray, width: int, height: int, near: float) -> np.ndarray:

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""A photo and the camera that took it (``PhotoView``): checks, its world -> clip matrix, its depth map image."""
+"""A photo and the camera that took it (``PhotoView``): checks, its world -> clip matrix, its depth map (as an
+image for the shader, as arrays for the bake), its pixels as NumPy arrays."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import bpy
 import numpy as np
 
 from .common import DEPTH_PREFIX, FAR_DEPTH, ProjectionError, ProjectionOptions
-from .raster import depth_buffer, depth_edge_distance, min_filter3
+from .raster import depth_buffer, depth_edge_distance, min_filter3, perspective_coefficients
+from .sampling import PhotoPixels, ViewCamera
 
 
 @dataclass
@@ -75,6 +77,17 @@ def camera_matrix(view: PhotoView, depsgraph=None) -> np.ndarray:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     P = view.camera.calc_matrix_camera(depsgraph, x=w, y=h, scale_x=1.0, scale_y=1.0)
     return np.array(P, dtype=np.float64) @ view_matrix(view)
+
+
+def view_parts(view: PhotoView, A: np.ndarray):
+    """Split the view's world -> clip matrix ``A`` into the rigid view transform and the perspective
+    coefficients: (V (4, 4) world -> camera-local, (ax, bx, ay, by), see ``raster.perspective_coefficients``).
+    ProjectionError if the camera model is not a plain perspective."""
+    V = view_matrix(view)
+    try:
+        return V, perspective_coefficients(A @ np.linalg.inv(V))
+    except ValueError:
+        raise ProjectionError(f"Camera '{view.camera.name}' is not a plain perspective camera") from None
 
 
 def scene_triangles(depsgraph, exclude=()) -> np.ndarray:
@@ -166,3 +179,39 @@ def depth_image(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | No
     rgba[..., :3] = depth[..., None]
     rgba[..., 3] = dist
     return _store_image(f"{DEPTH_PREFIX} {view.name}", rgba)
+
+
+def view_camera(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | None = None) -> ViewCamera:
+    """What the bake's sampler needs of a view: its camera and its depth map (the arrays ``depth_image`` stores
+    for the shader)."""
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    A = camera_matrix(view, depsgraph)
+    V, coefficients = view_parts(view, A)
+    depth, edge = depth_map(view, depsgraph, opts=opts, A=A)
+    w, h = view.size
+    return ViewCamera(V=V, coefficients=coefficients,
+                      centre=np.array(view.camera.matrix_world.translation, dtype=np.float64), width=w, height=h,
+                      depth=depth, edge=edge)
+
+
+_LINEAR_SPACES = {"Linear", "Linear Rec.709", "Linear CIE-XYZ E", "Linear CIE-XYZ D65", "Non-Color", "Raw",
+                  "Generic Data", "Scene Linear"}
+
+
+def photo_pixels(view: PhotoView) -> PhotoPixels:
+    """The photo's pixels as the projection shader reads them: sRGB byte images as their codes (decoded after
+    interpolation), float and data images as they are (scene-linear); other colour spaces are read as sRGB."""
+    img = view.image
+    w, h = view.size
+    px = np.empty(w * h * 4, dtype=np.float32)
+    img.pixels.foreach_get(px)
+    rgb = px.reshape(h, w, 4)[..., :3]
+    space = img.colorspace_settings.name
+    if img.is_float or img.colorspace_settings.is_data or space in _LINEAR_SPACES:
+        return PhotoPixels(rgb=np.ascontiguousarray(rgb), srgb=False)
+    codes = np.empty((h, w, 3), dtype=np.uint8)
+    np.multiply(rgb, 255.0, out=rgb)
+    np.add(rgb, 0.5, out=rgb)
+    codes[...] = rgb
+    return PhotoPixels(rgb=codes, srgb=True)

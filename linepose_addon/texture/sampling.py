@@ -1,0 +1,169 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What one photo sees of the texels: its colour, visibility and blending weight there (pure NumPy).
+
+This is the projection node group of ``nodes.projection_group`` evaluated with NumPy at the texels' surface
+points (``texels.TexelGeometry``), term for term, so the bake and the live projection material agree:
+
+- camera-local point ``(X, Y, Z) = V·P`` (Z < 0 in front), image-space ``u = ax·X/Z + bx``, ``v = ay·Y/Z + by``;
+- visible when in front (``Z < -1e-4``), inside the frame (``0 < u, v < 1``), not behind the depth map at the
+  closest depth pixel (``w <= d·(1 + rel_bias) + abs_bias``) and facing the camera (``cos > min_cos``: true
+  normal against the direction to the camera centre);
+- ``feather`` = frame-border ramp × depth-edge ramp (never 0 where visible), ``quality`` = view-angle ramp ×
+  ``(cos·(f/w)²)^power`` (photo pixels per square metre of surface), so ``feather · quality`` is the node
+  group's Weight;
+- colour: bilinear ("Linear", "Extend") at ``(u·width − 0.5, v·height − 0.5)``; 8-bit sRGB photos are
+  interpolated on their codes and decoded afterwards, as Cycles does.
+
+Pixel arrays are in Blender's order (row 0 = bottom), like the depth maps (see raster.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .colour import srgb_decode
+
+
+@dataclass
+class PhotoPixels:
+    """A photo's pixels: (h, w, 3) sRGB codes (uint8, ``srgb=True``) or linear values (float32)."""
+
+    rgb: np.ndarray
+    srgb: bool
+    _clip: np.ndarray | None = None
+
+    def clip_map(self) -> np.ndarray | None:
+        """(h·w,) bool, flat: the 2 x 2 pixels from each pixel up and to the right hold a clipped highlight (a
+        code >= 254: what a bilinear sample there mixes in); None for float photos, which do not clip."""
+        if not self.srgb:
+            return None
+        if self._clip is None:
+            c = self.rgb.max(axis=2) >= 254
+            c[:, :-1] |= c[:, 1:]
+            c[:-1] |= c[1:]
+            self._clip = c.ravel()
+        return self._clip
+
+
+@dataclass
+class ViewCamera:
+    """The parts of a view the sampler needs (see ``views.view_camera``)."""
+
+    V: np.ndarray            # (4, 4) world -> camera-local (x right, y up, looking down -z)
+    coefficients: tuple      # (ax, bx, ay, by): u = ax·X/Z + bx, v = ay·Y/Z + by
+    centre: np.ndarray       # (3,) camera centre, world
+    width: int               # photo size, pixels
+    height: int
+    depth: np.ndarray        # (height, width) float32 depth map (min-filtered), row 0 = bottom
+    edge: np.ndarray         # (height, width) float32 distance to depth edges, pixels
+
+    @property
+    def fx(self) -> float:
+        """Focal length in pixels."""
+        return abs(self.coefficients[0]) * 2.0 * self.width
+
+
+@dataclass
+class ViewTexels:
+    """What one photo sees of a ``TexelGeometry``: only the texels it sees, ``index`` into its arrays."""
+
+    index: np.ndarray     # (K,) int64, ascending
+    colour: np.ndarray    # (3, K) float32 linear colour (one row per channel)
+    feather: np.ndarray   # (K,) float64 in (0, 1]: frame-border × depth-edge ramps
+    quality: np.ndarray   # (K,) float64 > 0: view-angle ramp × resolution on the surface ^ power
+    clean: np.ndarray     # (K,) bool: full weight there (feather = 1, view-angle ramp = 1), colour not clipped
+    clipped: np.ndarray   # (K,) bool: a saturated photo pixel takes part in the colour
+
+
+def view_texels(position: np.ndarray, normal: np.ndarray, plane: np.ndarray, cam: ViewCamera, photo: PhotoPixels,
+                opts, offsets: np.ndarray | None = None) -> ViewTexels:
+    """Evaluate the projection of ``cam`` / ``photo`` at the surface points ``position`` (3, M) with true
+    normals ``normal`` (3, M) and ``plane`` (M,) = normal · position; ``opts`` is a ``ProjectionOptions``.
+
+    ``offsets`` (S, 3, M), if given, are further points per texel (e.g. spread over its footprint) whose photo
+    colours are averaged with the centre's; visibility and weights are the centre's.
+    """
+    V = cam.V
+    X, Y, Z = (V[k, 0] * position[0] + V[k, 1] * position[1] + V[k, 2] * position[2] + V[k, 3] for k in range(3))
+    ax, bx, ay, by = cam.coefficients
+    with np.errstate(divide="ignore", invalid="ignore"):
+        iz = 1.0 / Z
+        u = X * iz * ax + bx
+        v = Y * iz * ay + by
+    keep = (Z < -1e-4) & (u > 0.0) & (u < 1.0) & (v > 0.0) & (v < 1.0)
+    cand = np.nonzero(keep)[0]
+    u, v, X, Y, Z = u[cand], v[cand], X[cand], Y[cand], Z[cand]
+    W, H = cam.width, cam.height
+    pix = np.minimum((v * H).astype(np.int64), H - 1) * W + np.minimum((u * W).astype(np.int64), W - 1)
+    d = cam.depth.ravel()[pix]
+    vis = Z > -d * (1.0 + opts.rel_bias) - opts.abs_bias
+    # cos of the view angle: true normal · (C − P) / |C − P|, with |C − P| = |camera-local point|
+    C = cam.centre
+    n0, n1, n2 = normal[0, cand], normal[1, cand], normal[2, cand]
+    dot = n0 * C[0] + n1 * C[1] + n2 * C[2] - plane[cand]
+    dist = np.sqrt(X * X + Y * Y + Z * Z)
+    cos = dot / np.maximum(dist, 1e-300)
+    seen = np.nonzero(vis & (cos > opts.min_cos))[0]
+    idx = cand[seen]
+    u, v, Z, cos, pix = u[seen], v[seen], Z[seen], cos[seen], pix[seen]
+
+    F = max(opts.feather_px, 1e-3)
+    feather = np.minimum(np.minimum(u, 1.0 - u) * (W / F), 1.0)
+    feather *= np.minimum(np.minimum(v, 1.0 - v) * (H / F), 1.0)
+    feather *= np.minimum((cam.edge.ravel()[pix] + 1.0) / (F + 1.0), 1.0)
+    ramp = np.clip((cos - opts.min_cos) / (opts.ramp_cos - opts.min_cos), 0.0, 1.0)
+    ppm = cam.fx / 100.0 / -Z
+    quality = ramp * np.power(np.maximum(cos, 1e-6) * ppm * ppm, opts.power)
+
+    colour, clipped = sample_bilinear(photo, u * W, v * H)
+    if offsets is not None and len(offsets):
+        for pts in offsets:
+            colour += _colour_at(pts[:, idx], cam, photo)
+        colour /= np.float32(1 + len(offsets))
+    clean = (feather >= 1.0) & (ramp >= 1.0) & ~clipped
+    return ViewTexels(index=idx, colour=colour, feather=feather, quality=quality, clean=clean, clipped=clipped)
+
+
+def _colour_at(points: np.ndarray, cam: ViewCamera, photo: PhotoPixels) -> np.ndarray:
+    """(3, K) float32 photo colour at world points (3, K) (clamped to the frame, as "Extend" does)."""
+    V = cam.V
+    X, Y, Z = (V[k, 0] * points[0] + V[k, 1] * points[1] + V[k, 2] * points[2] + V[k, 3] for k in range(3))
+    ax, bx, ay, by = cam.coefficients
+    Z = np.minimum(Z, -1e-9)
+    u = X / Z * ax + bx
+    v = Y / Z * ay + by
+    return sample_bilinear(photo, u * cam.width, v * cam.height)[0]
+
+
+def sample_bilinear(photo: PhotoPixels, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bilinear samples of the photo at pixel coordinates (x, y) (K,) (x right, y up from the bottom edge;
+    pixel centres at +0.5; clamped at the border): ((K, 3) float32 linear colour, (K,) bool any of the four
+    pixels clipped)."""
+    rgb = photo.rgb
+    h, w = rgb.shape[:2]
+    fx = np.asarray(x, dtype=np.float64) - 0.5
+    fy = np.asarray(y, dtype=np.float64) - 0.5
+    x0 = np.floor(fx)
+    y0 = np.floor(fy)
+    tx = (fx - x0).astype(np.float32)
+    ty = (fy - y0).astype(np.float32)
+    x0 = x0.astype(np.int64)
+    y0 = y0.astype(np.int64)
+    xa, xb = np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1)
+    ya, yb = np.clip(y0, 0, h - 1) * w, np.clip(y0 + 1, 0, h - 1) * w
+    flat = rgb.reshape(-1, 3)
+    f00, f01 = np.take(flat, ya + xa, axis=0), np.take(flat, ya + xb, axis=0)
+    f10, f11 = np.take(flat, yb + xa, axis=0), np.take(flat, yb + xb, axis=0)
+    clip_map = photo.clip_map()
+    clipped = np.zeros(len(fx), dtype=bool) if clip_map is None else np.take(clip_map, ya + xa)
+    top = f00.T.astype(np.float32)
+    top += (f01.T.astype(np.float32) - top) * tx
+    bottom = f10.T.astype(np.float32)
+    bottom += (f11.T.astype(np.float32) - bottom) * tx
+    top += (bottom - top) * ty
+    if photo.srgb:
+        top *= np.float32(1.0 / 255.0)
+        top = srgb_decode(top)
+    return top, clipped

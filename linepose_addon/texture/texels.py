@@ -1,0 +1,132 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The texels of a UV layout as points on the surface, and the margin around the UV islands (pure NumPy).
+
+A texel (row r, column c; row 0 = bottom, Blender's image order) belongs to the UV triangle whose scanline span
+holds its centre ``((c + 0.5) / size, (r + 0.5) / size)`` (``raster.raster_triangles``, the same texels as
+``raster.raster_mask``). Its surface point is the triangle's world-space corners weighted by the barycentric
+coordinates of that centre in UV space, and its normal is the triangle's true (geometric, winding-order)
+normal — what Cycles' bake evaluates a shader at (its first sample is the texel centre) and what the
+projection node group reads as ``Position`` and ``True Normal``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .raster import raster_triangles
+
+
+@dataclass
+class TexelGeometry:
+    """The texels inside UV islands, flattened in row-major order (row 0 = bottom)."""
+
+    size: int
+    index: np.ndarray      # (M,) int64 flat texel index r * size + c, ascending
+    position: np.ndarray   # (3, M) float64 world-space surface point (one row per axis: fast per-axis math)
+    normal: np.ndarray     # (3, M) float64 unit true normal (zero for a degenerate triangle)
+    plane: np.ndarray      # (M,) float64 normal · position
+    triangle: np.ndarray   # (M,) int64 index of the UV triangle
+
+    @property
+    def rows(self) -> np.ndarray:
+        return self.index // self.size
+
+    @property
+    def cols(self) -> np.ndarray:
+        return self.index % self.size
+
+    def mask(self) -> np.ndarray:
+        """(size, size) bool: True at the texels inside UV islands."""
+        m = np.zeros(self.size * self.size, dtype=bool)
+        m[self.index] = True
+        return m.reshape(self.size, self.size)
+
+
+def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometry:
+    """Surface point and normal of every texel inside a UV triangle.
+
+    uv: (T, 3, 2) UV coordinates of the triangles' corners; world: (T, 3, 3) their world positions.
+    """
+    uv_px = np.asarray(uv, dtype=np.float64) * size
+    tri_map = raster_triangles(uv_px[..., 0], uv_px[..., 1], size, size).ravel()
+    index = np.nonzero(tri_map >= 0)[0]
+    tri = tri_map[index]
+    qx = (index % size).astype(np.float64) + 0.5
+    qy = (index // size).astype(np.float64) + 0.5
+    l0, l1, l2 = _barycentric(uv_px[tri], qx, qy)
+    w = np.asarray(world, dtype=np.float64)
+    position = np.empty((3, len(index)))
+    for k in range(3):
+        c = w[:, :, k]
+        position[k] = l0 * c[tri, 0] + l1 * c[tri, 1] + l2 * c[tri, 2]
+    n = np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
+    plane = np.einsum("tk,tk->t", n, w[:, 0])
+    return TexelGeometry(size=int(size), index=index, position=position, normal=np.ascontiguousarray(n[tri].T),
+                         plane=plane[tri], triangle=tri)
+
+
+def footprint_points(geom: TexelGeometry, uv: np.ndarray, world: np.ndarray, samples: int) -> np.ndarray:
+    """(samples − 1, 3, M) further surface points per texel besides its centre, spread over its footprint
+    (offsets of the 2D R2 sequence within ±½ texel) on the plane of its triangle (uv, world as for
+    ``texel_geometry``)."""
+    t = np.asarray(uv, dtype=np.float64)[geom.triangle] * geom.size
+    w = np.asarray(world, dtype=np.float64)[geom.triangle]
+    D = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], axis=1)   # (M, 2 edges, 2) texel units
+    E = np.stack([w[:, 1] - w[:, 0], w[:, 2] - w[:, 0]], axis=1)   # (M, 2 edges, 3) world
+    det = D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0]
+    ok = np.abs(det) > 1e-12
+    d = np.where(ok, det, 1.0)
+    inv = np.stack([np.stack([D[:, 1, 1], -D[:, 0, 1]], -1), np.stack([-D[:, 1, 0], D[:, 0, 0]], -1)], 1)
+    J = np.einsum("mij,mjk->mik", inv / d[:, None, None] * ok[:, None, None], E)  # (M, 2: d/dx, d/dy, 3)
+    g = 1.32471795724474602596  # the plastic number (R2 sequence)
+    k = np.arange(1, samples)
+    ox, oy = (k / g) % 1.0 - 0.5, (k / g ** 2) % 1.0 - 0.5
+    return geom.position[None] + ox[:, None, None] * J[:, 0].T[None] + oy[:, None, None] * J[:, 1].T[None]
+
+
+def _barycentric(t: np.ndarray, qx: np.ndarray, qy: np.ndarray):
+    """Barycentric coordinates (each (M,)) of the points (qx, qy) in the 2D triangles t (M, 3, 2); a degenerate
+    triangle gives its first corner."""
+    ax, ay, bx, by, cx, cy = t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1], t[:, 2, 0], t[:, 2, 1]
+    area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay)
+    ok = np.abs(area) > 1e-300
+    a = np.where(ok, area, 1.0)
+    l0 = np.where(ok, ((bx - qx) * (cy - qy) - (cx - qx) * (by - qy)) / a, 1.0)
+    l1 = np.where(ok, ((cx - qx) * (ay - qy) - (ax - qx) * (cy - qy)) / a, 0.0)
+    return l0, l1, 1.0 - l0 - l1
+
+
+def extend_margin(image: np.ndarray, filled: np.ndarray, margin: int) -> np.ndarray:
+    """Fill the texels of ``image`` (H, W, C) that are not ``filled`` (H, W) and lie within ``margin`` texels
+    (chessboard distance) of filled ones, ring by ring: each new texel takes the mean of its filled
+    8-neighbours (Blender's "Extend" bake margin). Returns (image, filled after extension); ``image`` is
+    changed in place."""
+    H, W = filled.shape
+    filled = filled.copy()
+    offsets = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+    for _ in range(int(margin)):
+        near = filled.copy()  # 3 x 3 dilation, separably
+        near[:, 1:] |= filled[:, :-1]
+        near[:, :-1] |= filled[:, 1:]
+        rows = near.copy()
+        near[1:] |= rows[:-1]
+        near[:-1] |= rows[1:]
+        ring = np.nonzero((near & ~filled).ravel())[0]
+        if not len(ring):
+            break
+        r, c = ring // W, ring % W
+        acc = np.zeros((len(ring), image.shape[2]), dtype=np.float64)
+        cnt = np.zeros(len(ring), dtype=np.float64)
+        for dy, dx in offsets:
+            rr, cc = r + dy, c + dx
+            ok = (rr >= 0) & (rr < H) & (cc >= 0) & (cc < W)
+            ok[ok] = filled[rr[ok], cc[ok]]
+            acc[ok] += image[rr[ok], cc[ok]]
+            cnt += ok
+        image[r, c] = (acc / cnt[:, None]).astype(image.dtype)
+        filled[r, c] = True
+    return image, filled
