@@ -36,13 +36,14 @@ import json
 import os
 import statistics
 import sys
+import tempfile
 import time
+from typing import NamedTuple
+
+import addon_session  # (run with the wheel: this script's folder is on sys.path)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLE = os.path.join(HERE, "sample")
-sys.path.insert(0, HERE)
-
-import texture_from_photo as tfp  # noqa: E402
 
 
 def _args(argv):
@@ -69,31 +70,79 @@ def main(argv):
     global SAMPLE
     a = _args(argv)
     SAMPLE = os.path.abspath(a.sample)
-    tfp.isolated_user_dirs()
-    import tempfile
+    addon_session.isolated_user_dirs()
+    with addon_session.AddonSession() as session:
+        bench = Bench(a, session.module)
+        r_true, B_true, visible, hidden = bench.accuracy()
+        bench.occlusion(r_true, visible, hidden)
+        bench.two_photos(r_true, B_true)
+        bench.speed()
+        if "5" in a.sections:
+            bench.several_photos()
+        print(f"\noutputs in {bench.out}", flush=True)
+    return 0
 
-    import bpy
-    import make_sample
-    import numpy as np
-    from mathutils import Matrix
 
-    session = tfp.AddonSession()
-    mod = session.module.__name__ + ".linepose_addon."
-    headless = __import__(mod + "headless", fromlist=["x"])
-    projection = __import__(mod + "projection", fromlist=["x"])
-    bake = __import__(mod + "bake", fromlist=["x"])
-    out = a.out or tempfile.mkdtemp(prefix="linepose-bench-")
-    os.makedirs(out, exist_ok=True)
-    truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
-    rng = np.random.default_rng(a.seed)
+class Trial(NamedTuple):
+    """One noise draw of figure 1 (psnr_ml: nan without --ml-reference)."""
 
-    bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
-    scene = bpy.context.scene
-    obj = bpy.data.objects[truth["object"]]
-    occluders = [o for o in scene.objects if o.type == 'MESH']
-    N = a.size
+    trial: int
+    pairs: int
+    rms_px: float
+    centre_err_m: float
+    psnr_true: float
+    psnr_solved: float
+    psnr_ml: float
 
-    def load_rgb(path, size=None):
+
+class Bench:
+    """The open sample with its truth (texture, true cameras, per-texel world positions and visibility) and the
+    add-on's modules; one method per figure."""
+
+    def __init__(self, a, addon):
+        import bpy  # (after isolated_user_dirs)
+        import make_sample
+        import numpy as np
+        from mathutils import Matrix
+
+        self.a, self.bpy, self.np, self.make_sample = a, bpy, np, make_sample
+        mod = addon.__name__ + ".linepose_addon."
+        self.headless = __import__(mod + "headless", fromlist=["x"])
+        self.projection = __import__(mod + "projection", fromlist=["x"])
+        self.bake = __import__(mod + "bake", fromlist=["x"])
+        self.out = a.out or tempfile.mkdtemp(prefix="linepose-bench-")
+        os.makedirs(self.out, exist_ok=True)
+        self.truth = truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
+        self.rng = np.random.default_rng(a.seed)
+
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
+        self.scene = scene = bpy.context.scene
+        self.obj = obj = bpy.data.objects[truth["object"]]
+        occluders = [o for o in scene.objects if o.type == 'MESH']
+        self.N = N = a.size
+        self.T = self.load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
+
+        # --- true cameras and photos
+        self.true_views = {}
+        for name, c in truth["cameras"].items():
+            cd = bpy.data.cameras.new("true " + name)
+            cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
+            cam = bpy.data.objects.new("true " + name, cd)
+            scene.collection.objects.link(cam)
+            cam.matrix_world = Matrix(c["matrix_world"])
+            img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
+            self.true_views[name] = self.projection.PhotoView(name="true " + name, image=img, camera=cam)
+        bpy.context.view_layer.update()
+
+        # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
+        self.bvh = make_sample.scene_bvh(occluders)
+        self.islands = self.bake.uv_island_mask(obj, "UVMap", N)
+        self.Pw = make_sample.texel_positions(scene, obj, N)
+        print(f"sample: {obj.name}, {len(obj.data.polygons)} faces, bake {N}x{N}, "
+              f"{int(self.islands.sum())} texels in UV islands; photos {', '.join(truth['cameras'])}", flush=True)
+
+    def load_rgb(self, path, size=None):
+        bpy, np = self.bpy, self.np
         img = bpy.data.images.load(path)
         if size is not None and tuple(img.size) != (size, size):
             img.scale(size, size)
@@ -103,55 +152,59 @@ def main(argv):
         bpy.data.images.remove(img)
         return px.reshape(h, w, 4)[..., :3].astype(np.float64)
 
-    T = load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
-
-    def psnr(B, mask):
+    def psnr(self, B, mask):
         if not mask.any():
             return float("nan")
-        mse = float(np.mean((B[mask] - T[mask]) ** 2))
-        return 10 * np.log10(1.0 / max(mse, 1e-12))
+        mse = float(self.np.mean((B[mask] - self.T[mask]) ** 2))
+        return 10 * self.np.log10(1.0 / max(mse, 1e-12))
 
-    def srgb(res):
-        return np.round(bake.srgb_encode(res.linear.astype(np.float64)) * 255) / 255
+    def srgb(self, res):
+        return self.np.round(self.bake.srgb_encode(res.linear.astype(self.np.float64)) * 255) / 255
 
-    # --- true cameras and photos
-    true_views = {}
-    for name, c in truth["cameras"].items():
-        cd = bpy.data.cameras.new("true " + name)
-        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
-        cam = bpy.data.objects.new("true " + name, cd)
-        scene.collection.objects.link(cam)
-        cam.matrix_world = Matrix(c["matrix_world"])
-        img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
-        true_views[name] = projection.PhotoView(name="true " + name, image=img, camera=cam)
-    bpy.context.view_layer.update()
-
-    # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
-    bvh = make_sample.scene_bvh(occluders)
-    islands = bake.uv_island_mask(obj, "UVMap", N)
-    Pw = make_sample.texel_positions(scene, obj, N)
-
-    def do_bake(views, size, path, samples=1):
-        opt = bake.BakeOptions(size=size, samples=samples)
-        return bake.bake_photos(scene, obj, views, path, opt)
-
-    print(f"sample: {obj.name}, {len(obj.data.polygons)} faces, bake {N}x{N}, "
-          f"{int(islands.sum())} texels in UV islands; photos {', '.join(truth['cameras'])}", flush=True)
+    def do_bake(self, views, size, path, samples=1):
+        opt = self.bake.BakeOptions(size=size, samples=samples)
+        return self.bake.bake_photos(self.scene, self.obj, views, path, opt)
 
     # === 1. accuracy: solved vs true camera (photo 1) =====================================================
-    name1 = "photo"
-    tv = true_views[name1]
-    r_true = do_bake([tv], N, os.path.join(out, "true_camera.png"))
-    B_true = srgb(r_true)
-    V1, H1 = make_sample.texel_visibility(bvh, truth["cameras"]["photo"], Pw, islands)
-    c1 = truth["cameras"][name1]
-    K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
-    W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
-    diffs, rows, ml_diffs = [], [], []
-    for trial in range(a.trials if "1" in a.sections else 0):
-        pairs = make_sample.make_pairs(obj, [obj, bpy.data.objects["GardenWall"]],
-                                       Matrix(c1["matrix_world"]), K, W, Hh, rng, a.noise,
-                                       world=a.world)
+    def accuracy(self):
+        """Section 1; returns the true camera's bake of photo 1, its sRGB texels and the true visibility
+        (visible, hidden) of photo 1's texels, which the other sections use."""
+        a, out = self.a, self.out
+        tv = self.true_views["photo"]
+        r_true = self.do_bake([tv], self.N, os.path.join(out, "true_camera.png"))
+        B_true = self.srgb(r_true)
+        V1, H1 = self.make_sample.texel_visibility(self.bvh, self.truth["cameras"]["photo"], self.Pw, self.islands)
+        rows = [self.accuracy_trial(trial, r_true, B_true) for trial in range(a.trials if "1" in a.sections else 0)]
+        diffs = [r.psnr_true - r.psnr_solved for r in rows] or [float("nan")]
+        ml_diffs = [r.psnr_true - r.psnr_ml for r in rows] if a.ml_reference else []
+        print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
+              f"(solve from {a.noise:g} px line noise):")
+        print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB"
+              + ("  PSNR_ML_ref  diff_dB" if a.ml_reference else ""))
+        for t, n, rms, pe, pt, ps, pm in rows:
+            extra = f"  {pm:11.2f}  {pt - pm:7.3f}" if a.ml_reference else ""
+            print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}{extra}")
+        print(f"   PSNR on all covered texels: true camera {self.psnr(B_true, r_true.covered):.2f} dB "
+              f"(coverage {100 * r_true.coverage:.1f} %)")
+        mean_d = statistics.mean(diffs)
+        print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
+              f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
+        if ml_diffs:
+            print(f"   reference, same pairs refined on the ML line cost: mean loss {statistics.mean(ml_diffs):.3f} "
+                  f"dB, median {statistics.median(ml_diffs):.3f} dB, max {max(ml_diffs):.3f} dB", flush=True)
+        return r_true, B_true, V1, H1
+
+    def accuracy_trial(self, trial, r_true, B_true):
+        """Pairs drawn from the model's edges with noise, solved, baked; a :class:`Trial`."""
+        from mathutils import Matrix
+
+        a, bpy, np, out, scene, headless = self.a, self.bpy, self.np, self.out, self.scene, self.headless
+        c1 = self.truth["cameras"]["photo"]
+        K = {k: c1["intrinsics"][k] for k in ("fx", "fy", "cx", "cy")}
+        W, Hh = c1["intrinsics"]["width"], c1["intrinsics"]["height"]
+        pairs = self.make_sample.make_pairs(self.obj, [self.obj, bpy.data.objects["GardenWall"]],
+                                            Matrix(c1["matrix_world"]), K, W, Hh, self.rng, a.noise,
+                                            world=a.world)
         doc = {"format": "linepose-pairs/1", "image": {"width": W, "height": Hh, "path": c1["photo"]},
                "intrinsics": K, "pairs": pairs}
         pj = os.path.join(out, f"pairs_noise_{trial}.json")
@@ -164,11 +217,10 @@ def main(argv):
         headless.create_or_update_camera(scene, photo)
         bpy.context.view_layer.update()
         pos_err = float(np.linalg.norm(np.array(res.camera_center) - np.array(c1["camera_center"])))
-        r_s = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"solved_{trial}.png"))
-        B_s = srgb(r_s)
+        r_s = self.do_bake([self.projection.view_from_photo(photo)], self.N, os.path.join(out, f"solved_{trial}.png"))
+        B_s = self.srgb(r_s)
         both = r_s.covered & r_true.covered
-        p_true, p_s = psnr(B_true, both), psnr(B_s, both)
-        diffs.append(p_true - p_s)
+        p_true, p_s = self.psnr(B_true, both), self.psnr(B_s, both)
         p_ml = float("nan")
         if a.ml_reference:
             # reference only: the same pairs refined on the ML cost of line pairs (distance of the drawn 2D
@@ -178,90 +230,161 @@ def main(argv):
             photo.translation = [float(v) for v in tm]
             headless.create_or_update_camera(scene, photo)
             bpy.context.view_layer.update()
-            r_m = do_bake([projection.view_from_photo(photo)], N, os.path.join(out, f"ml_{trial}.png"))
-            p_ml = psnr(srgb(r_m), both)
-            ml_diffs.append(p_true - p_ml)
-        rows.append((trial, len(pairs), res.rms_px, pos_err, p_true, p_s, p_ml))
+            r_m = self.do_bake([self.projection.view_from_photo(photo)], self.N, os.path.join(out, f"ml_{trial}.png"))
+            p_ml = self.psnr(self.srgb(r_m), both)
         bpy.data.objects.remove(photo.camera)
-    if "1" not in a.sections:
-        diffs = [float("nan")]
-    print("\n1. PSNR vs true texture, photo 1, texels covered by both bakes "
-          f"(solve from {a.noise:g} px line noise):")
-    print("   trial  pairs  rms_px  centre_err_m  PSNR_true_cam  PSNR_solved_cam  diff_dB"
-          + ("  PSNR_ML_ref  diff_dB" if a.ml_reference else ""))
-    for t, n, rms, pe, pt, ps, pm in rows:
-        extra = f"  {pm:11.2f}  {pt - pm:7.3f}" if a.ml_reference else ""
-        print(f"   {t:5d}  {n:5d}  {rms:6.3f}  {pe:12.4f}  {pt:13.2f}  {ps:15.2f}  {pt - ps:7.3f}{extra}")
-    print(f"   PSNR on all covered texels: true camera {psnr(B_true, r_true.covered):.2f} dB "
-          f"(coverage {100 * r_true.coverage:.1f} %)")
-    mean_d = statistics.mean(diffs)
-    print(f"   PSNR loss solved vs true camera: mean {mean_d:.3f} dB, median {statistics.median(diffs):.3f} dB, "
-          f"max {max(diffs):.3f} dB (target: within 1 dB) -> {'PASS' if mean_d <= 1.0 else 'FAIL'}", flush=True)
-    if ml_diffs:
-        print(f"   reference, same pairs refined on the ML line cost: mean loss {statistics.mean(ml_diffs):.3f} dB, "
-              f"median {statistics.median(ml_diffs):.3f} dB, max {max(ml_diffs):.3f} dB", flush=True)
+        return Trial(trial, len(pairs), res.rms_px, pos_err, p_true, p_s, p_ml)
 
     # === 2. occlusion ===================================================================================
-    facing_hidden = H1            # in frame but hidden by geometry or facing away
-    painted = r_true.covered
-    occl_share = float((painted & facing_hidden).sum()) / max(int(facing_hidden.sum()), 1)
-    vis_share = float((painted & V1).sum()) / max(int(V1.sum()), 1)
-    # baseline: UV Project modifier through the true camera, baked the same way
-    base_share, base_cov = float("nan"), float("nan")
-    if "2" in a.sections:
-        base_share, base_cov = uv_project_baseline(bpy, np, bake, scene, obj, tv, N, facing_hidden, islands, out)
-    print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
-    print(f"   hidden texels: {int(facing_hidden.sum())} of {int(islands.sum())} in islands, visible {int(V1.sum())}")
-    print(f"   LinePose: {100 * occl_share:.3f} % of hidden texels painted (target <= 0.5 %) -> "
-          f"{'PASS' if occl_share <= 0.005 else 'FAIL'}; {100 * vis_share:.2f} % of visible texels painted")
-    print(f"   UV Project modifier (baseline): {100 * base_share:.2f} % of hidden texels painted, "
-          f"coverage {100 * base_cov:.1f} %", flush=True)
+    def occlusion(self, r_true, V1, H1):
+        facing_hidden = H1            # in frame but hidden by geometry or facing away
+        painted = r_true.covered
+        occl_share = float((painted & facing_hidden).sum()) / max(int(facing_hidden.sum()), 1)
+        vis_share = float((painted & V1).sum()) / max(int(V1.sum()), 1)
+        # baseline: UV Project modifier through the true camera, baked the same way
+        base_share, base_cov = float("nan"), float("nan")
+        if "2" in self.a.sections:
+            base_share, base_cov = uv_project_baseline(self.bpy, self.np, self.scene, self.obj,
+                                                       self.true_views["photo"], self.N, facing_hidden,
+                                                       self.islands)
+        print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
+        print(f"   hidden texels: {int(facing_hidden.sum())} of {int(self.islands.sum())} in islands, "
+              f"visible {int(V1.sum())}")
+        print(f"   LinePose: {100 * occl_share:.3f} % of hidden texels painted (target <= 0.5 %) -> "
+              f"{'PASS' if occl_share <= 0.005 else 'FAIL'}; {100 * vis_share:.2f} % of visible texels painted")
+        print(f"   UV Project modifier (baseline): {100 * base_share:.2f} % of hidden texels painted, "
+              f"coverage {100 * base_cov:.1f} %", flush=True)
 
     # === 3. two photos ==================================================================================
-    tv2 = true_views["photo2"]
-    r2 = do_bake([tv2], N, os.path.join(out, "photo2_true.png"))
-    r12 = do_bake([tv, tv2], N, os.path.join(out, "both_true.png"))
-    union = r_true.covered | r2.covered
-    cov_equal = int((r12.covered ^ union).sum())
-    seam = seam_band(np, r_true.covered, r2.covered, a.seam_px) & r12.covered
-    B12 = srgb(r12)
-    B2 = srgb(r2)
-    print("\n3. two photos (true cameras):")
-    print(f"   coverage: photo1 {100 * r_true.coverage:.2f} %, photo2 {100 * r2.coverage:.2f} %, union "
-          f"{100 * union.sum() / islands.sum():.2f} %, blended {100 * r12.coverage:.2f} %; texels differing from "
-          f"the union: {cov_equal} -> {'PASS' if cov_equal == 0 else 'FAIL'}")
-    print(f"   PSNR: blended bake on all covered {psnr(B12, r12.covered):.2f} dB, on the seam band "
-          f"({int(seam.sum())} texels, {a.seam_px} px) {psnr(B12, seam):.2f} dB; single photos on the same band: "
-          f"photo1 {psnr(B_true, seam & r_true.covered):.2f} dB, photo2 {psnr(B2, seam & r2.covered):.2f} dB",
-          flush=True)
+    def two_photos(self, r_true, B_true):
+        a, out, psnr = self.a, self.out, self.psnr
+        tv, tv2 = self.true_views["photo"], self.true_views["photo2"]
+        r2 = self.do_bake([tv2], self.N, os.path.join(out, "photo2_true.png"))
+        r12 = self.do_bake([tv, tv2], self.N, os.path.join(out, "both_true.png"))
+        union = r_true.covered | r2.covered
+        cov_equal = int((r12.covered ^ union).sum())
+        seam = seam_band(self.np, r_true.covered, r2.covered, a.seam_px) & r12.covered
+        B12 = self.srgb(r12)
+        B2 = self.srgb(r2)
+        print("\n3. two photos (true cameras):")
+        print(f"   coverage: photo1 {100 * r_true.coverage:.2f} %, photo2 {100 * r2.coverage:.2f} %, union "
+              f"{100 * union.sum() / self.islands.sum():.2f} %, blended {100 * r12.coverage:.2f} %; texels differing "
+              f"from the union: {cov_equal} -> {'PASS' if cov_equal == 0 else 'FAIL'}")
+        print(f"   PSNR: blended bake on all covered {psnr(B12, r12.covered):.2f} dB, on the seam band "
+              f"({int(seam.sum())} texels, {a.seam_px} px) {psnr(B12, seam):.2f} dB; single photos on the same "
+              f"band: photo1 {psnr(B_true, seam & r_true.covered):.2f} dB, photo2 {psnr(B2, seam & r2.covered):.2f} "
+              "dB", flush=True)
 
     # === 4. speed =======================================================================================
-    S = a.speed_size
-    t_lp, t_base, t_bake = [], [], []
-    for k in range(a.repeat if "4" in a.sections else 0):
-        t = time.perf_counter()
-        do_bake([tv], S, os.path.join(out, "speed.png"))
-        t_lp.append(time.perf_counter() - t)
-        total, bake_only = plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain.png"))
-        t_base.append(total)
-        t_bake.append(bake_only)
-    m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
-    print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
-    print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
-    print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
-          f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
-    best = min(t_lp) / min(t_base) if t_lp else float("nan")
-    print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: the "
-          f"fastest run is the least disturbed) (target <= 1.5x) -> {'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
-    if "5" in a.sections:
-        several_photos(a, bpy, np, bake, projection, scene, obj, [tv, tv2], T, islands, out)
-    print(f"\noutputs in {out}", flush=True)
-    return 0
+    def speed(self):
+        a, out = self.a, self.out
+        S = a.speed_size
+        t_lp, t_base, t_bake = [], [], []
+        for _k in range(a.repeat if "4" in a.sections else 0):
+            t = time.perf_counter()
+            self.do_bake([self.true_views["photo"]], S, os.path.join(out, "speed.png"))
+            t_lp.append(time.perf_counter() - t)
+            total, bake_only = plain_emit_bake(self.bpy, self.scene, self.obj, S, os.path.join(out, "plain.png"))
+            t_base.append(total)
+            t_bake.append(bake_only)
+        m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
+        print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
+        print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
+        print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
+              f"{statistics.median(t_bake) if t_bake else float('nan'):.2f} s")
+        best = min(t_lp) / min(t_base) if t_lp else float("nan")
+        print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: "
+              f"the fastest run is the least disturbed) (target <= 1.5x) -> "
+              f"{'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
+
+    # === 5. several photos =============================================================================
+    def several_photos(self):
+        """Section 5: today's blend, LinePose without and with leveling, on equal and altered exposures."""
+        a, bake = self.a, self.bake
+        gains = tuple(float(v) for v in a.gains.split(","))
+        v1, v2 = self.true_views["photo"], self.true_views["photo2"]
+        altered = self.projection.PhotoView(
+            name=v2.name, camera=v2.camera,
+            image=altered_photo(self.bpy, self.np, bake, v2, gains, os.path.join(self.out, "photo2_altered.png")))
+        L_true = lab(self.np, bake.srgb_decode(self.T))
+        rows = {}
+        for which, views in (("equal", [v1, v2]), ("altered", [v1, altered])):
+            for label, bake_fn in ((TODAY, self.today_blend), (OFF, self.linepose_bake), (NEW, self.linepose_bake)):
+                rows[(label, which)] = bake_fn(views, label, which)
+        print(f"\n5. several photos, one texture (true cameras, {self.N}x{self.N}; 'altered': photo2 "
+              f"x({', '.join(map(str, gains))}) in linear RGB, saved as an 8-bit PNG):")
+        print("   bake                            photos   seam_dE  truth  excess  pairs  PSNR_1gain  coverage_%"
+              "  gains")
+        res = {}
+        for (label, which), (lin, covered, dom, lev) in rows.items():
+            de_b, de_t, n_pairs = seam_delta_e(self.np, lab(self.np, lin), L_true, dom, covered & self.islands)
+            p, _g = psnr_one_gain(self.np, bake, lin, self.T, covered)
+            res[(label, which)] = (de_b - de_t, p, covered)
+            g = lev.summary() if lev is not None and lev.photos[0].status != "off" else "-"
+            print(f"   {label:31s} {which:8s} {de_b:7.3f} {de_t:6.3f} {de_b - de_t:7.3f} {n_pairs:6d}  {p:9.2f}  "
+                  f"{100 * covered.sum() / self.islands.sum():9.2f}   {g}")
+        self.several_verdicts(res)
+        self.speed_several([v1, altered])
+
+    def today_blend(self, views, _label, _which):
+        """Today's blend: the Cycles bake of the live projection material, its dominant photo the one with the
+        largest node-group Weight."""
+        lin = cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, self.N)
+        w = cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, self.N, with_weights=True)
+        covered = self.islands & (lin[..., 0] < SENTINEL * 0.5)
+        return lin, covered, self.np.where(covered, self.np.argmax(w, axis=0), -1), None
+
+    def linepose_bake(self, views, label, which):
+        bake = self.bake
+        if label == OFF:
+            opt = bake.BakeOptions(size=self.N, projection=self.projection.ProjectionOptions(sharpness=1.0),
+                                   leveling=bake.LevelOptions(enabled=False))
+        else:
+            opt = bake.BakeOptions(size=self.N, leveling=bake.LevelOptions(reference=views[0].name))
+        r = bake.bake_photos(self.scene, self.obj, views, os.path.join(self.out, f"five_{which}_{label[:8]}.png"),
+                             opt)
+        return r.linear, r.covered, r.dominant, r.leveling
+
+    def several_verdicts(self, res):
+        ex_t, ex_n = res[(TODAY, "altered")][0], res[(NEW, "altered")][0]
+        print(f"   seam dE excess, altered photos: {ex_n:.3f} vs today's blend {ex_t:.3f} "
+              f"({100 * ex_n / ex_t:.0f} %; target <= 25 %) -> {'PASS' if ex_n <= 0.25 * ex_t else 'FAIL'}")
+        p_alt, p_eq, p_eq_t = res[(NEW, "altered")][1], res[(NEW, "equal")][1], res[(TODAY, "equal")][1]
+        print(f"   PSNR altered {p_alt:.2f} dB vs the equal-exposure bake {p_eq:.2f} dB: {p_alt - p_eq:+.2f} dB "
+              f"(target within 0.5 dB) -> {'PASS' if p_alt >= p_eq - 0.5 else 'FAIL'}")
+        cov_n, cov_t, cov_o = (res[(k, "equal")][2] for k in (NEW, TODAY, OFF))
+        print(f"   equal exposures: PSNR {p_eq:.2f} dB vs today's blend {p_eq_t:.2f} dB ({p_eq - p_eq_t:+.2f} dB, "
+              f"target >= -0.1) -> {'PASS' if p_eq >= p_eq_t - 0.1 else 'FAIL'}; coverage vs leveling off: "
+              f"{int((cov_n ^ cov_o).sum())} texels differ -> {'PASS' if not (cov_n ^ cov_o).any() else 'FAIL'}; "
+              f"vs the Cycles bake: {int((cov_n ^ cov_t).sum())} of {int(cov_t.sum())} differ (ties of the float32 "
+              "shader at the depth / view-angle thresholds)", flush=True)
+
+    def speed_several(self, views):
+        a, S = self.a, self.a.speed_size
+        t_new, t_base, t_today = [], [], []
+        for _ in range(a.repeat):
+            t = time.perf_counter()
+            self.bake.bake_photos(self.scene, self.obj, views, os.path.join(self.out, "speed5.png"),
+                                  self.bake.BakeOptions(size=S))
+            t_new.append(time.perf_counter() - t)
+            t_base.append(plain_emit_bake(self.bpy, self.scene, self.obj, S, os.path.join(self.out, "plain5.png"))[0])
+            if len(t_today) < 2:
+                t = time.perf_counter()
+                cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, S)
+                t_today.append(time.perf_counter() - t)
+        m_new, m_base = statistics.median(t_new), statistics.median(t_base)
+        print(f"   speed at {S}x{S}, two photos (median of {a.repeat}): projection + leveling + bake + PNG "
+              f"{m_new:.2f} s (runs: {', '.join(f'{x:.2f}' for x in t_new)}); plain EMIT bake + PNG {m_base:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); today's Cycles blend of the two (bake only, "
+              f"{len(t_today)} runs) {statistics.median(t_today):.2f} s")
+        print(f"   ratio {m_new / m_base:.2f}x of the medians, {min(t_new) / min(t_base):.2f}x of the fastest runs "
+              f"(target <= 2x) -> {'PASS' if m_new / m_base <= 2.0 else 'FAIL'}", flush=True)
 
 
-# === 5. several photos ==================================================================================
+TODAY, OFF, NEW = "today's blend (Cycles)", "LinePose, leveling off", "LinePose (leveling, selection)"
+
 
 SENTINEL = 1000.0  # emitted by the Cycles bakes below where nothing is painted (colours are <= 1)
 
@@ -361,78 +484,6 @@ def psnr_one_gain(np, bake, linear, T, mask):
     return 10 * np.log10(1.0 / max(float(np.mean((enc - T[mask]) ** 2)), 1e-12)), g
 
 
-def several_photos(a, bpy, np, bake, projection, scene, obj, views, T, islands, out):
-    N = a.size
-    gains = tuple(float(v) for v in a.gains.split(","))
-    dark = projection.PhotoView(name="photo2", image=altered_photo(bpy, np, bake, views[1], gains,
-                                                                    os.path.join(out, "photo2_altered.png")),
-                                camera=views[1].camera)
-    sets = {"equal": [views[0], views[1]], "altered": [views[0], dark]}
-    L_true = lab(np, bake.srgb_decode(T))
-    plain = projection.ProjectionOptions(sharpness=1.0)
-    rows = {}
-    for which, vs in sets.items():
-        # today's blend (Cycles) and its dominant photo (largest node-group weight)
-        lin = cycles_blend(bpy, np, projection, scene, obj, vs, N)
-        w = cycles_blend(bpy, np, projection, scene, obj, vs, N, with_weights=True)
-        covered = islands & (lin[..., 0] < SENTINEL * 0.5)
-        dom = np.where(covered, np.argmax(w, axis=0), -1)
-        rows[("today's blend (Cycles)", which)] = (lin, covered, dom, None)
-        for label, opt in (("LinePose, leveling off", bake.BakeOptions(
-                size=N, projection=plain, leveling=bake.LevelOptions(enabled=False))),
-                           ("LinePose (leveling, selection)", bake.BakeOptions(
-                size=N, leveling=bake.LevelOptions(reference=views[0].name)))):
-            r = bake.bake_photos(scene, obj, vs, os.path.join(out, f"five_{which}_{label[:12].strip()}.png"), opt)
-            rows[(label, which)] = (r.linear, r.covered, r.dominant, r.leveling)
-    print(f"\n5. several photos, one texture (true cameras, {N}x{N}; 'altered': photo2 x({', '.join(map(str, gains))}) "
-          "in linear RGB, 8-bit PNG):")
-    print("   bake                            photos   seam dE  truth  excess  pairs   PSNR_1gain  coverage %  gains")
-    res = {}
-    for (label, which), (lin, covered, dom, lev) in rows.items():
-        de_b, de_t, n_pairs = seam_delta_e(np, lab(np, lin), L_true, dom, covered & islands)
-        p, _g = psnr_one_gain(np, bake, lin, T, covered)
-        res[(label, which)] = (de_b - de_t, p, covered)
-        g = lev.summary() if lev is not None and lev.photos[0].status != "off" else "-"
-        print(f"   {label:31s} {which:8s} {de_b:7.3f} {de_t:6.3f} {de_b - de_t:7.3f} {n_pairs:6d}   {p:9.2f}  "
-              f"{100 * covered.sum() / islands.sum():9.2f}   {g}")
-    today, new = "today's blend (Cycles)", "LinePose (leveling, selection)"
-    ex_t, ex_n = res[(today, "altered")][0], res[(new, "altered")][0]
-    ok1 = ex_n <= 0.25 * ex_t
-    print(f"   seam dE excess, altered photos: {ex_n:.3f} vs today's {ex_t:.3f} ({100 * ex_n / ex_t:.0f} %; "
-          f"target <= 25 %) -> {'PASS' if ok1 else 'FAIL'}")
-    p_alt, p_eq, p_eq_t = res[(new, "altered")][1], res[(new, "equal")][1], res[(today, "equal")][1]
-    print(f"   PSNR altered {p_alt:.2f} dB vs equal-exposure bake {p_eq:.2f} dB (today's blend {p_eq_t:.2f} dB): "
-          f"{p_alt - p_eq:+.2f} dB (target within 0.5 dB) -> {'PASS' if p_alt >= p_eq - 0.5 else 'FAIL'}")
-    cov_n, cov_t, cov_p = res[(new, "equal")][2], res[(today, "equal")][2], res[("LinePose, leveling off", "equal")][2]
-    print(f"   equal exposures: PSNR {p_eq:.2f} dB vs today's {p_eq_t:.2f} dB ({p_eq - p_eq_t:+.2f} dB, target >= -0.1)"
-          f" -> {'PASS' if p_eq >= p_eq_t - 0.1 else 'FAIL'}; coverage vs leveling off: "
-          f"{int((cov_n ^ cov_p).sum())} texels differ -> {'PASS' if not (cov_n ^ cov_p).any() else 'FAIL'}; "
-          f"vs the Cycles bake: {int((cov_n ^ cov_t).sum())} of {int(cov_t.sum())} (ties of the float32 shader at "
-          "the depth / angle thresholds)", flush=True)
-    speed_several(a, bpy, np, bake, projection, scene, obj, sets["altered"], out)
-
-
-def speed_several(a, bpy, np, bake, projection, scene, obj, views, out):
-    S = a.speed_size
-    t_new, t_base, t_today = [], [], []
-    for _ in range(a.repeat):
-        t = time.perf_counter()
-        bake.bake_photos(scene, obj, views, os.path.join(out, "speed5.png"), bake.BakeOptions(size=S))
-        t_new.append(time.perf_counter() - t)
-        t_base.append(plain_emit_bake(bpy, scene, obj, S, os.path.join(out, "plain5.png"))[0])
-        if len(t_today) < 2:
-            t = time.perf_counter()
-            cycles_blend(bpy, np, projection, scene, obj, views, S)
-            t_today.append(time.perf_counter() - t)
-    m_new, m_base = statistics.median(t_new), statistics.median(t_base)
-    print(f"   speed at {S}x{S}, two photos (median of {a.repeat}): projection + leveling + bake + PNG {m_new:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_new)}); plain EMIT bake + PNG {m_base:.2f} s "
-          f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); today's Cycles blend (bake only) "
-          f"{statistics.median(t_today):.2f} s")
-    print(f"   ratio {m_new / m_base:.2f}x of the medians, {min(t_new) / min(t_base):.2f}x of the fastest runs "
-          f"(target <= 2x) -> {'PASS' if m_new / m_base <= 2.0 else 'FAIL'}", flush=True)
-
-
 def ml_refine(np, R, t, K, pairs):
     """Pose refined (SciPy least squares) on the distances of the drawn 2D endpoints to the projected 3D line."""
     from scipy.optimize import least_squares
@@ -471,13 +522,13 @@ def seam_band(np, a, b, px):
     return (dilate(boundary(a) & b, px) | dilate(boundary(b) & a, px)) & a & b
 
 
-def _emit_material(bpy, name, color_from):
+def _emit_material(name, color_from):
     import make_sample
 
     return make_sample.emission_material(name, color_from)
 
 
-def _run_emit_bake(bpy, scene, obj, mat, img, uv="UVMap", margin=16):
+def _run_emit_bake(scene, obj, mat, img, uv="UVMap", margin=16):
     import make_sample
 
     make_sample.bake_into(scene, obj, mat, img, "EMIT", margin, uv)
@@ -493,14 +544,14 @@ def plain_emit_bake(bpy, scene, obj, size, path):
         t.image = img_photo
         nt.links.new(t.outputs["Color"], sock)
 
-    mat = _emit_material(bpy, "bench plain", build)
+    mat = _emit_material("bench plain", build)
     vs, r = scene.view_settings, scene.render
     vs.view_transform, vs.look, vs.exposure, vs.gamma = 'Standard', 'None', 0.0, 1.0
     r.dither_intensity = 0.0
     r.image_settings.file_format, r.image_settings.color_mode, r.image_settings.color_depth = 'PNG', 'RGB', '8'
     t0 = time.perf_counter()
     img = bpy.data.images.new("bench plain", size, size, alpha=True, float_buffer=True)
-    _run_emit_bake(bpy, scene, obj, mat, img)
+    _run_emit_bake(scene, obj, mat, img)
     t1 = time.perf_counter()
     img.save_render(path, scene=scene)
     dt = time.perf_counter() - t0
@@ -509,7 +560,7 @@ def plain_emit_bake(bpy, scene, obj, size, path):
     return dt, t1 - t0
 
 
-def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, out):
+def uv_project_baseline(bpy, np, scene, obj, view, size, hidden, islands):
     """Bake the photo through a UV Project modifier (true camera); returns (share of hidden texels painted,
     coverage of island texels)."""
     me = obj.data
@@ -521,7 +572,7 @@ def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, 
     mod.projectors[0].object = view.camera
     w, h = view.size
     mod.aspect_x, mod.aspect_y = w / h, 1.0
-    S = bake.SENTINEL
+    S = SENTINEL
 
     def build(nt, sock):
         uvn = nt.nodes.new("ShaderNodeUVMap")
@@ -561,9 +612,9 @@ def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands, 
         add.inputs[1].default_value = (S, S, S)
         nt.links.new(add.outputs[0], sock)
 
-    mat = _emit_material(bpy, "bench uvproject", build)
+    mat = _emit_material("bench uvproject", build)
     img = bpy.data.images.new("bench uvproject", size, size, alpha=True, float_buffer=True)
-    _run_emit_bake(bpy, scene, obj, mat, img, margin=0)
+    _run_emit_bake(scene, obj, mat, img, margin=0)
     px = np.empty(size * size * 4, np.float32)
     img.pixels.foreach_get(px)
     px = px.reshape(size, size, 4)
