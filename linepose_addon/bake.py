@@ -325,8 +325,7 @@ def _view_texels(views, geom, opt: BakeOptions, offsets, progress) -> list:
     for k, view in enumerate(views):
         progress(0.05 + 0.6 * k / len(views), f"photo {view.name}")
         cam = view_camera(view, depsgraph, opts=opt.projection)
-        seen.append(view_texels(geom.position, geom.normal, geom.plane, cam, photo_pixels(view), opt.projection,
-                                offsets))
+        seen.append(view_texels(geom, cam, photo_pixels(view), opt.projection, offsets))
     return seen
 
 

@@ -140,18 +140,21 @@ def field_at(f: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: int) -> np
     the block centres are the nodes, constant beyond the outer ones."""
     G = f.shape[0]
     flat = np.ascontiguousarray(f.reshape(-1, 3).T, dtype=np.float32)   # (3, G·G)
-    y = np.clip((rows + 0.5) * (G / size) - 0.5, 0.0, G - 1.0).astype(np.float32)
-    x = np.clip((cols + 0.5) * (G / size) - 0.5, 0.0, G - 1.0).astype(np.float32)
-    y0 = np.minimum(y.astype(np.int64), max(G - 2, 0))
-    x0 = np.minimum(x.astype(np.int64), max(G - 2, 0))
-    ty, tx = y - y0, x - x0
-    y1, x1 = np.minimum(y0 + 1, G - 1), np.minimum(x0 + 1, G - 1)
+    # node below / left of each texel row / column and the weight of the next node (tables of ``size``)
+    t = np.clip((np.arange(size) + 0.5) * (G / size) - 0.5, 0.0, G - 1.0)
+    n0 = np.minimum(t.astype(np.int64), max(G - 2, 0))
+    n1 = np.minimum(n0 + 1, G - 1)
+    frac = (t - n0).astype(np.float32)
+    y0, y1, ty = np.take(n0 * G, rows), np.take(n1 * G, rows), np.take(frac, rows)
+    x0, x1, tx = np.take(n0, cols), np.take(n1, cols), np.take(frac, cols)
     out = np.empty((3, len(rows)), dtype=np.float32)
     for k in range(3):
         fk = flat[k]
-        top = np.take(fk, y0 * G + x0) * (1 - tx) + np.take(fk, y0 * G + x1) * tx
-        bottom = np.take(fk, y1 * G + x0) * (1 - tx) + np.take(fk, y1 * G + x1) * tx
-        out[k] = top * (1 - ty) + bottom * ty
+        top = np.take(fk, y0 + x0)
+        top += (np.take(fk, y0 + x1) - top) * tx
+        bottom = np.take(fk, y1 + x0)
+        bottom += (np.take(fk, y1 + x1) - bottom) * tx
+        out[k] = top + (bottom - top) * ty
     return out
 
 
@@ -204,7 +207,9 @@ def _pair(i, j, views, usable, block, n_blocks, opt: LevelOptions) -> _Pair | No
     """Robust log colour ratio of photos i and j over their shared clean blocks; None if they share too few."""
     a = views[i].index[usable[i]]
     b = views[j].index[usable[j]]
-    _, ia, ib = np.intersect1d(a, b, assume_unique=True, return_indices=True)
+    ia = np.minimum(np.searchsorted(a, b), max(len(a) - 1, 0))  # both ascending: where b's texels are in a
+    shared = (a[ia] == b) if len(a) else np.zeros(len(b), dtype=bool)
+    ia, ib = ia[shared], np.nonzero(shared)[0]
     if len(ia) < opt.min_texels * opt.min_blocks:
         return None
     cnt, si = _block_means(views[i], usable[i], ia, block, n_blocks)
@@ -335,7 +340,7 @@ def _fit_fields(n_fit, eqs, G, opt: LevelOptions) -> np.ndarray:
     return f.reshape(n_fit, G, G, 3)
 
 
-def _pcg(apply, b, diag, x0, iters: int = 200, tol: float = 1e-6):
+def _pcg(apply, b, diag, x0, iters: int = 100, tol: float = 1e-4):
     """Preconditioned conjugate gradients for the SPD operator ``apply`` on columns of b (S, C) at once."""
     x = x0.copy()
     r = b - apply(x)

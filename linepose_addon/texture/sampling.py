@@ -28,11 +28,21 @@ from .colour import srgb_decode
 
 @dataclass
 class PhotoPixels:
-    """A photo's pixels: (h, w, 3) sRGB codes (uint8, ``srgb=True``) or linear values (float32)."""
+    """A photo's pixels: (h, w, 3) sRGB codes (uint8, ``srgb=True``) or linear values (float32), row 0 = bottom."""
 
     rgb: np.ndarray
     srgb: bool
+    _packed: np.ndarray | None = None
     _clip: np.ndarray | None = None
+
+    def packed(self) -> np.ndarray:
+        """(h·w,) uint32: the sRGB codes of a pixel in one word (R in the low byte; one gather per pixel)."""
+        if self._packed is None:
+            h, w = self.rgb.shape[:2]
+            rgba = np.zeros((h * w, 4), dtype=np.uint8)
+            rgba[:, :3] = self.rgb.reshape(-1, 3)
+            self._packed = rgba.view("<u4").ravel()
+        return self._packed
 
     def clip_map(self) -> np.ndarray | None:
         """(h·w,) bool, flat: the 2 x 2 pixels from each pixel up and to the right hold a clipped highlight (a
@@ -77,34 +87,31 @@ class ViewTexels:
     clipped: np.ndarray   # (K,) bool: a saturated photo pixel takes part in the colour
 
 
-def view_texels(position: np.ndarray, normal: np.ndarray, plane: np.ndarray, cam: ViewCamera, photo: PhotoPixels,
-                opts, offsets: np.ndarray | None = None) -> ViewTexels:
-    """Evaluate the projection of ``cam`` / ``photo`` at the surface points ``position`` (3, M) with true
-    normals ``normal`` (3, M) and ``plane`` (M,) = normal · position; ``opts`` is a ``ProjectionOptions``.
+def view_texels(geom, cam: ViewCamera, photo: PhotoPixels, opts, offsets: np.ndarray | None = None) -> ViewTexels:
+    """Evaluate the projection of ``cam`` / ``photo`` at the texels of ``geom`` (a ``texels.TexelGeometry``);
+    ``opts`` is a ``ProjectionOptions``.
 
     ``offsets`` (S, 3, M), if given, are further points per texel (e.g. spread over its footprint) whose photo
     colours are averaged with the centre's; visibility and weights are the centre's.
     """
+    C = cam.centre
+    facing = geom.normal @ C - geom.plane   # (T,) (C − P) · n, the same at every point of a triangle
+    cand = np.nonzero(np.take(_candidate_triangles(geom, cam, facing, opts.min_cos), geom.triangle))[0]
+    P = geom.position[:, cand]
     V = cam.V
-    X, Y, Z = (V[k, 0] * position[0] + V[k, 1] * position[1] + V[k, 2] * position[2] + V[k, 3] for k in range(3))
+    X, Y, Z = (V[k, 0] * P[0] + V[k, 1] * P[1] + V[k, 2] * P[2] + V[k, 3] for k in range(3))
     ax, bx, ay, by = cam.coefficients
     with np.errstate(divide="ignore", invalid="ignore"):
         iz = 1.0 / Z
         u = X * iz * ax + bx
         v = Y * iz * ay + by
-    keep = (Z < -1e-4) & (u > 0.0) & (u < 1.0) & (v > 0.0) & (v < 1.0)
-    cand = np.nonzero(keep)[0]
-    u, v, X, Y, Z = u[cand], v[cand], X[cand], Y[cand], Z[cand]
+    keep = np.nonzero((Z < -1e-4) & (u > 0.0) & (u < 1.0) & (v > 0.0) & (v < 1.0))[0]
+    cand, u, v, X, Y, Z = cand[keep], u[keep], v[keep], X[keep], Y[keep], Z[keep]
     W, H = cam.width, cam.height
     pix = np.minimum((v * H).astype(np.int64), H - 1) * W + np.minimum((u * W).astype(np.int64), W - 1)
-    d = cam.depth.ravel()[pix]
-    vis = Z > -d * (1.0 + opts.rel_bias) - opts.abs_bias
+    vis = Z > -np.take(cam.depth.ravel(), pix) * (1.0 + opts.rel_bias) - opts.abs_bias
     # cos of the view angle: true normal · (C − P) / |C − P|, with |C − P| = |camera-local point|
-    C = cam.centre
-    n0, n1, n2 = normal[0, cand], normal[1, cand], normal[2, cand]
-    dot = n0 * C[0] + n1 * C[1] + n2 * C[2] - plane[cand]
-    dist = np.sqrt(X * X + Y * Y + Z * Z)
-    cos = dot / np.maximum(dist, 1e-300)
+    cos = np.take(facing, geom.triangle[cand]) / np.maximum(np.sqrt(X * X + Y * Y + Z * Z), 1e-300)
     seen = np.nonzero(vis & (cos > opts.min_cos))[0]
     idx = cand[seen]
     u, v, Z, cos, pix = u[seen], v[seen], Z[seen], cos[seen], pix[seen]
@@ -112,7 +119,7 @@ def view_texels(position: np.ndarray, normal: np.ndarray, plane: np.ndarray, cam
     F = max(opts.feather_px, 1e-3)
     feather = np.minimum(np.minimum(u, 1.0 - u) * (W / F), 1.0)
     feather *= np.minimum(np.minimum(v, 1.0 - v) * (H / F), 1.0)
-    feather *= np.minimum((cam.edge.ravel()[pix] + 1.0) / (F + 1.0), 1.0)
+    feather *= np.minimum((np.take(cam.edge.ravel(), pix) + 1.0) / (F + 1.0), 1.0)
     ramp = np.clip((cos - opts.min_cos) / (opts.ramp_cos - opts.min_cos), 0.0, 1.0)
     ppm = cam.fx / 100.0 / -Z
     quality = ramp * np.power(np.maximum(cos, 1e-6) * ppm * ppm, opts.power)
@@ -124,6 +131,25 @@ def view_texels(position: np.ndarray, normal: np.ndarray, plane: np.ndarray, cam
         colour /= np.float32(1 + len(offsets))
     clean = (feather >= 1.0) & (ramp >= 1.0) & ~clipped
     return ViewTexels(index=idx, colour=colour, feather=feather, quality=quality, clean=clean, clipped=clipped)
+
+
+def _candidate_triangles(geom, cam: ViewCamera, facing: np.ndarray, min_cos: float) -> np.ndarray:
+    """(T,) bool: triangles that may hold a texel the camera sees — facing it (when ``min_cos`` >= 0), not
+    wholly behind it and not wholly beyond one side of the frame (a conservative test on the corners; the
+    texels decide)."""
+    V = cam.V
+    w = geom.corners                                              # (T, 3, 3)
+    Xc = w @ V[:3, :3].T + V[:3, 3]                               # (T, 3 corners, 3)
+    Z = Xc[..., 2]
+    front = Z < -1e-4
+    ax, bx, ay, by = cam.coefficients
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(front, Xc[..., 0] / Z * ax + bx, np.nan)
+        v = np.where(front, Xc[..., 1] / Z * ay + by, np.nan)
+    all_front = front.all(axis=1)
+    beyond = all_front & ((u <= 0).all(1) | (u >= 1).all(1) | (v <= 0).all(1) | (v >= 1).all(1))
+    ok = front.any(axis=1) & ~beyond
+    return ok & (facing > 0) if min_cos >= 0 else ok
 
 
 def _colour_at(points: np.ndarray, cam: ViewCamera, photo: PhotoPixels) -> np.ndarray:
@@ -139,10 +165,9 @@ def _colour_at(points: np.ndarray, cam: ViewCamera, photo: PhotoPixels) -> np.nd
 
 def sample_bilinear(photo: PhotoPixels, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Bilinear samples of the photo at pixel coordinates (x, y) (K,) (x right, y up from the bottom edge;
-    pixel centres at +0.5; clamped at the border): ((K, 3) float32 linear colour, (K,) bool any of the four
-    pixels clipped)."""
-    rgb = photo.rgb
-    h, w = rgb.shape[:2]
+    pixel centres at +0.5; clamped at the border): ((3, K) float32 linear colour, (K,) bool: any of the
+    four pixels clipped)."""
+    h, w = photo.rgb.shape[:2]
     fx = np.asarray(x, dtype=np.float64) - 0.5
     fy = np.asarray(y, dtype=np.float64) - 0.5
     x0 = np.floor(fx)
@@ -153,17 +178,23 @@ def sample_bilinear(photo: PhotoPixels, x: np.ndarray, y: np.ndarray) -> tuple[n
     y0 = y0.astype(np.int64)
     xa, xb = np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1)
     ya, yb = np.clip(y0, 0, h - 1) * w, np.clip(y0 + 1, 0, h - 1) * w
-    flat = rgb.reshape(-1, 3)
-    f00, f01 = np.take(flat, ya + xa, axis=0), np.take(flat, ya + xb, axis=0)
-    f10, f11 = np.take(flat, yb + xa, axis=0), np.take(flat, yb + xb, axis=0)
+    corners = (ya + xa, ya + xb, yb + xa, yb + xb)
     clip_map = photo.clip_map()
-    clipped = np.zeros(len(fx), dtype=bool) if clip_map is None else np.take(clip_map, ya + xa)
-    top = f00.T.astype(np.float32)
-    top += (f01.T.astype(np.float32) - top) * tx
-    bottom = f10.T.astype(np.float32)
-    bottom += (f11.T.astype(np.float32) - bottom) * tx
-    top += (bottom - top) * ty
+    clipped = np.zeros(len(fx), dtype=bool) if clip_map is None else np.take(clip_map, corners[0])
+    out = np.empty((3, len(fx)), dtype=np.float32)
     if photo.srgb:
-        top *= np.float32(1.0 / 255.0)
-        top = srgb_decode(top)
-    return top, clipped
+        taps = [np.take(photo.packed(), c) for c in corners]
+        for k in range(3):
+            f = [((t >> np.uint32(8 * k)) & np.uint32(255)).astype(np.float32) for t in taps]
+            top = f[0] + (f[1] - f[0]) * tx
+            bottom = f[2] + (f[3] - f[2]) * tx
+            out[k] = top + (bottom - top) * ty
+        out *= np.float32(1.0 / 255.0)
+        return srgb_decode(out), clipped
+    flat = photo.rgb.reshape(-1, 3)
+    for k in range(3):
+        f = [np.take(flat[:, k], c) for c in corners]
+        top = f[0] + (f[1] - f[0]) * tx
+        bottom = f[2] + (f[3] - f[2]) * tx
+        out[k] = top + (bottom - top) * ty
+    return out, clipped

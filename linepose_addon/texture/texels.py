@@ -25,9 +25,10 @@ class TexelGeometry:
     size: int
     index: np.ndarray      # (M,) int64 flat texel index r * size + c, ascending
     position: np.ndarray   # (3, M) float64 world-space surface point (one row per axis: fast per-axis math)
-    normal: np.ndarray     # (3, M) float64 unit true normal (zero for a degenerate triangle)
-    plane: np.ndarray      # (M,) float64 normal · position
-    triangle: np.ndarray   # (M,) int64 index of the UV triangle
+    triangle: np.ndarray   # (M,) int64 index of the texel's triangle
+    corners: np.ndarray    # (T, 3, 3) float64 world-space corners of the triangles
+    normal: np.ndarray     # (T, 3) float64 unit true normal of each triangle (zero for a degenerate one)
+    plane: np.ndarray      # (T,) float64 normal · corner: the plane of each triangle is normal · P = plane
 
     @property
     def rows(self) -> np.ndarray:
@@ -50,23 +51,41 @@ def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometr
     uv: (T, 3, 2) UV coordinates of the triangles' corners; world: (T, 3, 3) their world positions.
     """
     uv_px = np.asarray(uv, dtype=np.float64) * size
+    w = np.asarray(world, dtype=np.float64)
     tri_map = raster_triangles(uv_px[..., 0], uv_px[..., 1], size, size).ravel()
     index = np.nonzero(tri_map >= 0)[0]
     tri = tri_map[index]
     qx = (index % size).astype(np.float64) + 0.5
     qy = (index // size).astype(np.float64) + 0.5
-    l0, l1, l2 = _barycentric(uv_px[tri], qx, qy)
-    w = np.asarray(world, dtype=np.float64)
+    # per triangle, the world position is affine in the texel coordinates: P = A·qx + B·qy + C
+    A, B, C = _affine_maps(uv_px, w)
     position = np.empty((3, len(index)))
     for k in range(3):
-        c = w[:, :, k]
-        position[k] = l0 * c[tri, 0] + l1 * c[tri, 1] + l2 * c[tri, 2]
+        position[k] = np.take(A[:, k], tri) * qx + np.take(B[:, k], tri) * qy + np.take(C[:, k], tri)
     n = np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
     length = np.linalg.norm(n, axis=1, keepdims=True)
     n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
-    plane = np.einsum("tk,tk->t", n, w[:, 0])
-    return TexelGeometry(size=int(size), index=index, position=position, normal=np.ascontiguousarray(n[tri].T),
-                         plane=plane[tri], triangle=tri)
+    return TexelGeometry(size=int(size), index=index, position=position, triangle=tri, corners=w, normal=n,
+                         plane=np.einsum("tk,tk->t", n, w[:, 0]))
+
+
+def _affine_maps(t: np.ndarray, w: np.ndarray):
+    """(A, B, C) (T, 3) each: the world point of texel coordinates (x, y) on triangle k is A[k]·x + B[k]·y + C[k]
+    (barycentric interpolation of the corners w (T, 3, 3) at (x, y) in the 2D triangle t (T, 3, 2)); a
+    degenerate triangle maps everything to its first corner."""
+    ax, ay, bx, by, cx, cy = t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1], t[:, 2, 0], t[:, 2, 1]
+    area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay)
+    ok = np.abs(area) > 1e-300
+    a = np.where(ok, area, 1.0)
+    # l0 = ((bx - x)(cy - y) - (cx - x)(by - y)) / area, l1 = ((cx - x)(ay - y) - (ax - x)(cy - y)) / area
+    l0 = np.stack([(by - cy) / a, (cx - bx) / a, (bx * cy - cx * by) / a], -1)
+    l1 = np.stack([(cy - ay) / a, (ax - cx) / a, (cx * ay - ax * cy) / a], -1)
+    l0 = np.where(ok[:, None], l0, [0.0, 0.0, 1.0])
+    l1 = np.where(ok[:, None], l1, 0.0)
+    l2 = np.array([0.0, 0.0, 1.0]) - l0 - l1
+    # P = l0 w0 + l1 w1 + l2 w2, each l affine: coefficient of x, of y, constant
+    coef = l0[:, None, :] * w[:, 0, :, None] + l1[:, None, :] * w[:, 1, :, None] + l2[:, None, :] * w[:, 2, :, None]
+    return coef[..., 0], coef[..., 1], coef[..., 2]
 
 
 def footprint_points(geom: TexelGeometry, uv: np.ndarray, world: np.ndarray, samples: int) -> np.ndarray:
@@ -88,45 +107,36 @@ def footprint_points(geom: TexelGeometry, uv: np.ndarray, world: np.ndarray, sam
     return geom.position[None] + ox[:, None, None] * J[:, 0].T[None] + oy[:, None, None] * J[:, 1].T[None]
 
 
-def _barycentric(t: np.ndarray, qx: np.ndarray, qy: np.ndarray):
-    """Barycentric coordinates (each (M,)) of the points (qx, qy) in the 2D triangles t (M, 3, 2); a degenerate
-    triangle gives its first corner."""
-    ax, ay, bx, by, cx, cy = t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1], t[:, 2, 0], t[:, 2, 1]
-    area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay)
-    ok = np.abs(area) > 1e-300
-    a = np.where(ok, area, 1.0)
-    l0 = np.where(ok, ((bx - qx) * (cy - qy) - (cx - qx) * (by - qy)) / a, 1.0)
-    l1 = np.where(ok, ((cx - qx) * (ay - qy) - (ax - qx) * (cy - qy)) / a, 0.0)
-    return l0, l1, 1.0 - l0 - l1
-
-
 def extend_margin(image: np.ndarray, filled: np.ndarray, margin: int) -> np.ndarray:
     """Fill the texels of ``image`` (H, W, C) that are not ``filled`` (H, W) and lie within ``margin`` texels
     (chessboard distance) of filled ones, ring by ring: each new texel takes the mean of its filled
-    8-neighbours (Blender's "Extend" bake margin). Returns (image, filled after extension); ``image`` is
-    changed in place."""
+    8-neighbours (Blender's "Extend" bake margin). ``image`` is changed in place and returned."""
     H, W = filled.shape
-    filled = filled.copy()
-    offsets = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+    done = filled.ravel().copy()
+    flat = image.reshape(H * W, -1)
+    steps = np.array([dy * W + dx for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx])
+    dys = np.array([dy for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx])
+    dxs = np.array([dx for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx])
+    # the first ring: unfilled texels next to filled ones (one 3 x 3 dilation of the whole image)
+    near = filled.copy()
+    near[:, 1:] |= filled[:, :-1]
+    near[:, :-1] |= filled[:, 1:]
+    rows = near.copy()
+    near[1:] |= rows[:-1]
+    near[:-1] |= rows[1:]
+    ring = np.nonzero((near & ~filled).ravel())[0]
     for _ in range(int(margin)):
-        near = filled.copy()  # 3 x 3 dilation, separably
-        near[:, 1:] |= filled[:, :-1]
-        near[:, :-1] |= filled[:, 1:]
-        rows = near.copy()
-        near[1:] |= rows[:-1]
-        near[:-1] |= rows[1:]
-        ring = np.nonzero((near & ~filled).ravel())[0]
         if not len(ring):
             break
         r, c = ring // W, ring % W
-        acc = np.zeros((len(ring), image.shape[2]), dtype=np.float64)
-        cnt = np.zeros(len(ring), dtype=np.float64)
-        for dy, dx in offsets:
-            rr, cc = r + dy, c + dx
-            ok = (rr >= 0) & (rr < H) & (cc >= 0) & (cc < W)
-            ok[ok] = filled[rr[ok], cc[ok]]
-            acc[ok] += image[rr[ok], cc[ok]]
-            cnt += ok
-        image[r, c] = (acc / cnt[:, None]).astype(image.dtype)
-        filled[r, c] = True
-    return image, filled
+        rr, cc = r[:, None] + dys, c[:, None] + dxs                  # (R, 8) neighbours
+        inside = (rr >= 0) & (rr < H) & (cc >= 0) & (cc < W)
+        nb = np.where(inside, ring[:, None] + steps, 0)
+        src = inside & done[nb]
+        cnt = src.sum(axis=1)
+        acc = np.einsum("rk,rkc->rc", src.astype(flat.dtype), flat[nb])
+        flat[ring] = acc / cnt[:, None]
+        done[ring] = True
+        nxt = nb[inside & ~done[nb]]
+        ring = np.unique(nxt)
+    return image
