@@ -18,6 +18,11 @@ baked together into the object's existing UV map (``--uv-map``, or Smart UV Proj
 it has none); the object's world transform is honoured. The saved .blend holds the photos, their cameras and
 the object showing the baked texture (``--keep-projection``: the live projection material instead).
 
+Several photos are levelled to one another before they are blended (exposure and white balance, from the
+surface they both see; see linepose_addon/texture/leveling.py): ``--reference`` names the photo whose colours
+are kept (default: the first ``--photo``), ``--no-level`` blends them as they are. Each photo's gains are
+printed.
+
 The add-on is installed exactly as examples/solve_camera.py does it (examples/addon_session.py's
 ``AddonSession``): if it is not enabled, the zip is built from this repository with tools/build_extension.py
 (or ``--addon-zip`` is used) and installed with ``bpy.ops.extensions.package_install_files`` (with the wheel
@@ -67,6 +72,9 @@ def _args(argv):
     p.add_argument("--out-image", default=None, help="baked texture PNG (default: <save>_texture.png)")
     p.add_argument("--mask", default=None, help="also save the coverage mask PNG here")
     p.add_argument("--save", default=None, help="output .blend (default: ./textured.blend)")
+    p.add_argument("--no-level", action="store_true", help="blend the photos as they are (no colour leveling)")
+    p.add_argument("--reference", default=None,
+                   help="photo (file or name) whose exposure the others are levelled to (default: the first)")
     p.add_argument("--keep-projection", action="store_true",
                    help="leave the live projection material on the object instead of the baked texture")
     p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
@@ -90,6 +98,16 @@ def _args(argv):
     a.save = os.path.abspath(a.save or "textured.blend")
     a.out_image = os.path.abspath(a.out_image or os.path.splitext(a.save)[0] + "_texture.png")
     return a
+
+
+def _reference(a, views):
+    """The name of the view ``--reference`` names (a photo file, its base name or the photo's name)."""
+    if a.reference is None:
+        return views[0].name
+    for path, view in zip(a.photo, views):
+        if a.reference in (view.name, path, os.path.basename(path), os.path.abspath(path)):
+            return view.name
+    fail(f"--reference {a.reference!r} is none of the photos ({', '.join(v.name for v in views)})")
 
 
 def fail(msg):
@@ -155,10 +173,13 @@ def run(a, addon):
             views.append(projection.view_from_photo(photo))
         scene.camera = views[0].camera
         bpy.context.view_layer.update()
+        level = bake.LevelOptions(enabled=not a.no_level, reference=_reference(a, views))
         opt = bake.BakeOptions(size=a.bake_size, margin=a.margin, fill_color=a.fill, uv_map=a.uv_map,
-                               smart_uv=a.smart_uv, mask_path=a.mask)
+                               smart_uv=a.smart_uv, mask_path=a.mask, leveling=level)
         result = bake.bake_photos(scene, obj, views, a.out_image, opt,
                                   progress=lambda f, m: print(f"  bake {int(100 * f):3d} % {m}", flush=True))
+        for line in result.leveling.photos:
+            print(f"leveling: {line.describe()}", flush=True)
         if a.keep_projection:
             projection.project_photos(scene, obj, views, fill_color=a.fill)
         else:

@@ -30,6 +30,7 @@ no render settings, materials or selection are touched (only the PNG is written 
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from dataclasses import dataclass, field
@@ -336,6 +337,7 @@ def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
         raise BakeError(f"Reference photo '{lo.reference}' is not among the photos baked ({', '.join(names)})")
     if not lo.enabled or len(views) < 2:
         return unlevelled(names, "off" if not lo.enabled else "alone")
+    lo = dataclasses.replace(lo, grid=max(1, min(lo.grid, geom.size // 8)))  # blocks of at least 8 x 8 texels
     return level_photos(names, seen, block_of(geom.rows, geom.cols, geom.size, lo.grid), lo)
 
 

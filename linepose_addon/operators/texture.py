@@ -4,7 +4,7 @@
 import os
 
 import bpy
-from bpy.props import BoolProperty, FloatVectorProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatVectorProperty, IntProperty, StringProperty
 
 from .. import bake, projection
 from . import USER_ERRORS, report_error
@@ -86,6 +86,39 @@ class LINEPOSE_OT_remove_projection(bpy.types.Operator):
         return {'FINISHED'}
 
 
+_REFERENCE_ITEMS = []  # Blender needs the items of a dynamic enum kept alive by Python
+
+
+def _reference_items(_self, context):
+    scene = context.scene if context is not None else None
+    names = [p.name for p in scene.linepose.photos if p.camera is not None] if scene is not None else []
+    _REFERENCE_ITEMS[:] = [('ACTIVE', "Active Photo", "Keep the colours of the active photo")] + [
+        (n, n, f"Keep the colours of {n}; level the others to it") for n in names]
+    return _REFERENCE_ITEMS
+
+
+def _reference(context, choice: str, views) -> str | None:
+    """The name of the reference photo among ``views`` (the active photo for 'ACTIVE', if it is baked)."""
+    names = [v.name for v in views]
+    if choice != 'ACTIVE':
+        return choice
+    settings = context.scene.linepose
+    i = settings.active_photo_index
+    active = settings.photos[i].name if 0 <= i < len(settings.photos) else None
+    return active if active in names else None
+
+
+def _bake_report(op, views, path, res) -> None:
+    """Status bar: the bake and each photo's gains; a warning when a photo could not be levelled."""
+    msg = f"Baked {len(views)} photo(s) into {path}: {100 * res.coverage:.1f} % of the texels covered, " \
+          f"{res.seconds:.1f} s"
+    lev = res.leveling
+    if len(views) > 1:
+        msg += ". " + lev.summary()
+    left = [p for p in lev.photos if p.status not in ("reference", "levelled", "anchor", "off")]
+    op.report({'WARNING'} if left and len(views) > 1 else {'INFO'}, msg)
+
+
 class LINEPOSE_OT_bake_texture(bpy.types.Operator):
     """Bake the projected photo(s) into the active mesh's UV layout and save the texture as PNG"""
 
@@ -111,6 +144,11 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
     apply_material: BoolProperty(name="Use Baked Texture", default=False,
                                  description="Afterwards give the mesh a material showing the baked texture "
                                              "(otherwise its original materials are kept)")
+    level: BoolProperty(name="Level Colours", default=True,
+                        description="Bring the photos to one exposure and white balance (from the surface they "
+                                    "share) and level the seams between them before blending")
+    reference: EnumProperty(name="Reference", items=_reference_items,
+                            description="The photo whose colours are kept; the others are levelled to it")
 
     @classmethod
     def poll(cls, context):
@@ -134,8 +172,6 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
             self.report({'ERROR'}, "Choose a file name for the baked texture")
             return {'CANCELLED'}
         mask = os.path.splitext(path)[0] + "_mask.png" if self.save_mask else None
-        opt = bake.BakeOptions(size=self.size, margin=self.margin, fill_color=tuple(self.fill_color),
-                               smart_uv=self.smart_uv, mask_path=mask)
         wm = context.window_manager
         wm.progress_begin(0, 100)
 
@@ -144,6 +180,9 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
 
         try:
             views = _views(context, self.all_photos)
+            level = bake.LevelOptions(enabled=self.level, reference=_reference(context, self.reference, views))
+            opt = bake.BakeOptions(size=self.size, margin=self.margin, fill_color=tuple(self.fill_color),
+                                   smart_uv=self.smart_uv, mask_path=mask, leveling=level)
             res = bake.bake_photos(context.scene, obj, views, path, opt, progress=progress)
         except USER_ERRORS as exc:
             return report_error(self, exc)
@@ -151,9 +190,19 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
             wm.progress_end()
         if self.apply_material:
             bake.textured_material(obj, res.image, res.uv_map)
-        self.report({'INFO'}, f"Baked {len(views)} photo(s) into {path}: {100 * res.coverage:.1f} % of the "
-                              f"texels covered, {res.seconds:.1f} s")
+        _bake_report(self, views, path, res)
         return {'FINISHED'}
+
+    def draw(self, _context):
+        layout = self.layout
+        layout.use_property_split = True
+        for prop in ("size", "margin", "all_photos", "fill_color", "smart_uv", "save_mask", "apply_material"):
+            layout.prop(self, prop)
+        col = layout.column(heading="Several Photos")
+        col.prop(self, "level")
+        sub = col.column()
+        sub.active = self.level and self.all_photos
+        sub.prop(self, "reference")
 
 
 CLASSES = (LINEPOSE_OT_project_photo, LINEPOSE_OT_remove_projection, LINEPOSE_OT_bake_texture)

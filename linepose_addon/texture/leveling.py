@@ -19,8 +19,9 @@ Method
 3. **Global gains.** In linear RGB, ``g_i c_i = g_j c_j`` on shared blocks gives ``log g_i − log g_j =
    −r_ij``: a least-squares problem over the graph of linked photos, per channel (a diagonal "von Kries" gain:
    exposure and white balance, no cross-talk that could skew colours), with the reference photo's gain fixed to
-   1 so the texture keeps its natural exposure. A group of photos not linked to the reference is levelled to its
-   own member that sees the most; a photo linked to nothing is left as it is (status ``alone``).
+   1 so the texture keeps its natural exposure (the user's choice; by default the first photo). A group of photos
+   not linked to the reference is levelled to its own member that sees the most; a photo linked to nothing is
+   left as it is (status ``alone``).
 4. **Local (seam) leveling.** What a per-photo gain cannot remove (vignetting, phone tone mapping, light that
    changed between shots) shows where the dominant photo changes. Per photo, a log-gain correction ``f_i`` on the
    same block grid is fitted so that overlapping photos agree block by block, ``f_i − f_j ≈ −(residual)``,
@@ -49,7 +50,7 @@ class LevelOptions:
     """Options of the leveling (see the module docstring)."""
 
     enabled: bool = True
-    reference: str | None = None   # photo whose exposure is kept; None: the photo that sees the most texels
+    reference: str | None = None   # photo whose exposure is kept; None: the first one that can be levelled
     local: bool = True             # also fit the smooth local (seam) correction
     grid: int = 64                 # blocks per side of the texture
     min_blocks: int = 6            # inlier blocks two photos must share to be linked
@@ -91,7 +92,7 @@ class PhotoLevel:
 
 
 _REASONS = {
-    "alone": "shares no surface with the other photos",
+    "alone": "shares no surface with another usable photo",
     "dark": "too dark: nearly all black where it sees the model",
     "saturated": "saturated: nearly all clipped where it sees the model",
     "unseen": "sees none of the model",
@@ -399,7 +400,7 @@ def level_photos(names: list[str], views: list, block: np.ndarray, opt: LevelOpt
     seen = [len(v.index) for v in views]
     ref = names.index(opt.reference) if opt.reference in names else None
     if ref is None and ok:
-        ref = max(ok, key=lambda k: (seen[k], -k))
+        ref = ok[0]
     photos = [PhotoLevel(name=names[k], status=states[k] if states[k] != "ok" else "alone") for k in range(n)]
     log_gain = _global_gains(names, photos, pairs, seen, ref, opt)
     fields = _local(pairs, photos, log_gain, G, opt, n) if opt.local else [None] * n
