@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import bpy
@@ -40,10 +41,10 @@ import numpy as np
 
 from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
 from .texture.common import BakeError, ProjectionOptions
-from .texture.composite import blend_views
+from .texture.composite import blend_views, concat_blends
 from .texture.leveling import Leveling, LevelOptions, block_of, level_photos, unlevelled
 from .texture.materials import new_node_material
-from .texture.sampling import view_texels
+from .texture.sampling import concat_texels, texels_between, view_texels
 from .texture.texels import TexelGeometry, extend_margin, footprint_points, texel_geometry
 from .texture.uv import ensure_uv_map, smart_uv_project, uv_island_mask
 from .texture.views import PhotoView, check_view, photo_pixels, view_camera
@@ -318,16 +319,45 @@ def _no_progress(_fraction, _message) -> None:
     return None
 
 
+def _parts(n: int) -> np.ndarray:
+    """Bounds of the parts of n texels that worker threads take one each (one per CPU, at most 8)."""
+    return np.linspace(0, n, max(1, min(os.cpu_count() or 1, 8)) + 1).astype(int)
+
+
+def _blend(geom: TexelGeometry, seen, leveling: Leveling, sharpness: float):
+    """The levelled blend of the photos at every texel, a part of the texels per worker thread."""
+    bounds = _parts(len(geom.index))
+
+    def part(lo, hi):
+        views = [texels_between(v, lo, hi) for v in seen]
+        sub = geom.part(lo, hi)
+        rows, cols = sub.rows, sub.cols
+        factors = [leveling.factor(i, rows[v.index], cols[v.index], geom.size) for i, v in enumerate(views)]
+        return blend_views(hi - lo, views, sharpness, factors)
+
+    with ThreadPoolExecutor(max_workers=len(bounds) - 1) as pool:
+        return concat_blends(list(pool.map(part, bounds[:-1], bounds[1:])))
+
+
 def _view_texels(views, geom, opt: BakeOptions, offsets, progress) -> list:
-    """What every photo sees of the texels (``sampling.ViewTexels``)."""
+    """What every photo sees of the texels (``sampling.ViewTexels``). The NumPy work runs on worker threads,
+    one part of the texels each (NumPy releases the GIL in its loops), while this thread reads the next photo
+    and makes its depth map (bpy stays on this thread)."""
     bpy.context.view_layer.update()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    seen = []
-    for k, view in enumerate(views):
-        progress(0.05 + 0.6 * k / len(views), f"photo {view.name}")
-        cam = view_camera(view, depsgraph, opts=opt.projection)
-        seen.append(view_texels(geom, cam, photo_pixels(view), opt.projection, offsets))
-    return seen
+    bounds = _parts(len(geom.index))
+    parts = [geom.part(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
+    pending = []
+    with ThreadPoolExecutor(max_workers=len(parts)) as pool:
+        for k, view in enumerate(views):
+            progress(0.05 + 0.6 * k / len(views), f"photo {view.name}")
+            cam = view_camera(view, depsgraph, opts=opt.projection)
+            pixels = photo_pixels(view)
+            pixels.packed(), pixels.clip_map()  # (made once here, not by each thread)
+            pending.append([pool.submit(view_texels, part, cam, pixels, opt.projection,
+                                        None if offsets is None else offsets[:, :, lo:hi])
+                            for part, lo, hi in zip(parts, bounds[:-1], bounds[1:])])
+        return [concat_texels([f.result() for f in futures], list(bounds[:-1])) for futures in pending]
 
 
 def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
@@ -363,8 +393,7 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     seen = _view_texels(views, geom, opt, offsets, progress)
     progress(0.7, "leveling")
     leveling = _level(views, geom, seen, opt)
-    factors = [leveling.factor(i, geom.rows[v.index], geom.cols[v.index], size) for i, v in enumerate(seen)]
-    blend = blend_views(len(geom.index), seen, opt.projection.sharpness, factors)
+    blend = _blend(geom, seen, leveling, opt.projection.sharpness)
     progress(0.85, "writing images")
 
     fill = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)

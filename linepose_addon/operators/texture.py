@@ -114,7 +114,7 @@ def _bake_report(op, views, path, res) -> None:
           f"{res.seconds:.1f} s"
     lev = res.leveling
     if len(views) > 1:
-        msg += ". " + lev.summary()
+        msg += ". Colours not levelled" if all(p.status == "off" for p in lev.photos) else ". " + lev.summary()
     left = [p for p in lev.photos if p.status not in ("reference", "levelled", "anchor", "off")]
     op.report({'WARNING'} if left and len(views) > 1 else {'INFO'}, msg)
 

@@ -61,6 +61,13 @@ def blend_views(n_texels: int, views: list, sharpness: float = 1.0, factors=None
     return Blend(colour=colour, covered=covered, dominant=dominant)
 
 
+def concat_blends(parts: list[Blend]) -> Blend:
+    """One ``Blend`` from those of consecutive parts of the texels."""
+    return Blend(colour=np.concatenate([p.colour for p in parts], axis=1),
+                 covered=np.concatenate([p.covered for p in parts]),
+                 dominant=np.concatenate([p.dominant for p in parts]))
+
+
 def _relative(q: np.ndarray, best: np.ndarray, sharpness: float) -> np.ndarray:
     r = q / np.maximum(best, 1e-300)
     if sharpness == 1.0:

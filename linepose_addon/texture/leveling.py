@@ -111,15 +111,16 @@ class Leveling:
     grid: int = 64
 
     def factor(self, i: int, rows: np.ndarray, cols: np.ndarray, size: int) -> np.ndarray | None:
-        """(3, K) float32 multiplier of photo i's colours at the texels (rows, cols) of a size² texture; None
-        when the photo is not changed."""
+        """(3, K) float32 multiplier of photo i's colours at the texels (rows, cols) of a size² texture, the
+        gain times the local correction (interpolated bilinearly between block centres); None when the photo is
+        not changed."""
         f = self.fields[i] if i < len(self.fields) else None
-        a = self.log_gain[i].astype(np.float32)[:, None]
+        a = self.log_gain[i]
         if f is None:
             if not np.any(a):
                 return None
-            return np.broadcast_to(np.exp(a), (3, len(rows)))
-        return np.exp(field_at(f, rows, cols, size) + a)
+            return np.broadcast_to(np.exp(a).astype(np.float32)[:, None], (3, len(rows)))
+        return field_at(np.exp(f + a), rows, cols, size)
 
     def summary(self) -> str:
         return "; ".join(p.describe() for p in self.photos)
@@ -140,21 +141,23 @@ def field_at(f: np.ndarray, rows: np.ndarray, cols: np.ndarray, size: int) -> np
     """Bilinear value (3, K) float32 of a block field f (G, G, 3) at texels (rows, cols) of a size² texture;
     the block centres are the nodes, constant beyond the outer ones."""
     G = f.shape[0]
+    if G == 1:
+        return np.broadcast_to(f.reshape(3, 1).astype(np.float32), (3, len(rows))).copy()
     flat = np.ascontiguousarray(f.reshape(-1, 3).T, dtype=np.float32)   # (3, G·G)
-    # node below / left of each texel row / column and the weight of the next node (tables of ``size``)
+    # node below / left of each texel row / column (<= G - 2, so the next one is +1 / +G) and the weight of the
+    # next node: tables of ``size``
     t = np.clip((np.arange(size) + 0.5) * (G / size) - 0.5, 0.0, G - 1.0)
-    n0 = np.minimum(t.astype(np.int64), max(G - 2, 0))
-    n1 = np.minimum(n0 + 1, G - 1)
+    n0 = np.minimum(t.astype(np.int32), G - 2)
     frac = (t - n0).astype(np.float32)
-    y0, y1, ty = np.take(n0 * G, rows), np.take(n1 * G, rows), np.take(frac, rows)
-    x0, x1, tx = np.take(n0, cols), np.take(n1, cols), np.take(frac, cols)
+    base = np.take(n0 * G, rows) + np.take(n0, cols)
+    ty, tx = np.take(frac, rows), np.take(frac, cols)
     out = np.empty((3, len(rows)), dtype=np.float32)
     for k in range(3):
         fk = flat[k]
-        top = np.take(fk, y0 + x0)
-        top += (np.take(fk, y0 + x1) - top) * tx
-        bottom = np.take(fk, y1 + x0)
-        bottom += (np.take(fk, y1 + x1) - bottom) * tx
+        top = np.take(fk, base)
+        top += (np.take(fk[1:], base) - top) * tx
+        bottom = np.take(fk[G:], base)
+        bottom += (np.take(fk[G + 1:], base) - bottom) * tx
         out[k] = top + (bottom - top) * ty
     return out
 

@@ -174,18 +174,6 @@ def raster_mask(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
     return np.cumsum(cover, axis=1)[:, :W] > 0
 
 
-def raster_triangles(sx: np.ndarray, sy: np.ndarray, H: int, W: int) -> np.ndarray:
-    """(H, W) int64: the index of the screen triangle (T, 3) whose span holds each pixel centre, -1 where none
-    does (row 0 = bottom; the same pixels as ``raster_mask``). Where triangles overlap, one of them."""
-    out = np.full(H * W, -1, dtype=np.int64)
-    row, c0, c1, tri = raster_spans(sx, sy, H, W)
-    n = c1 - c0 + 1
-    start = row * W + c0
-    flat = np.repeat(start - (np.cumsum(n) - n), n) + np.arange(int(n.sum()))
-    out[flat] = np.repeat(tri, n)
-    return out.reshape(H, W)
-
-
 def depth_buffer(tris: np.ndarray, A: np.ndarray, width: int, height: int, near: float) -> np.ndarray:
     """(height, width) float64 nearest depth ``w`` of the world triangles (T, 3, 3) seen through ``A``, row 0 =
     bottom; ``inf`` where no triangle is seen. The parts of triangles nearer than ``near`` are clipped off."""

@@ -133,6 +133,24 @@ def view_texels(geom, cam: ViewCamera, photo: PhotoPixels, opts, offsets: np.nda
     return ViewTexels(index=idx, colour=colour, feather=feather, quality=quality, clean=clean, clipped=clipped)
 
 
+def texels_between(view: ViewTexels, lo: int, hi: int) -> ViewTexels:
+    """The part of ``view`` at the texels lo..hi-1, indexed from lo."""
+    a, b = np.searchsorted(view.index, [lo, hi])
+    return ViewTexels(index=view.index[a:b] - lo, colour=view.colour[:, a:b], feather=view.feather[a:b],
+                      quality=view.quality[a:b], clean=view.clean[a:b], clipped=view.clipped[a:b])
+
+
+def concat_texels(parts: list[ViewTexels], starts: list[int]) -> ViewTexels:
+    """One ``ViewTexels`` from those of consecutive parts of a geometry (``TexelGeometry.part``) starting at the
+    texels ``starts``."""
+    return ViewTexels(index=np.concatenate([p.index + s for p, s in zip(parts, starts)]),
+                      colour=np.concatenate([p.colour for p in parts], axis=1),
+                      feather=np.concatenate([p.feather for p in parts]),
+                      quality=np.concatenate([p.quality for p in parts]),
+                      clean=np.concatenate([p.clean for p in parts]),
+                      clipped=np.concatenate([p.clipped for p in parts]))
+
+
 def _candidate_triangles(geom, cam: ViewCamera, facing: np.ndarray, min_cos: float) -> np.ndarray:
     """(T,) bool: triangles that may hold a texel the camera sees — facing it (when ``min_cos`` >= 0), not
     wholly behind it and not wholly beyond one side of the frame (a conservative test on the corners; the

@@ -2,7 +2,7 @@
 """The texels of a UV layout as points on the surface, and the margin around the UV islands (pure NumPy).
 
 A texel (row r, column c; row 0 = bottom, Blender's image order) belongs to the UV triangle whose scanline span
-holds its centre ``((c + 0.5) / size, (r + 0.5) / size)`` (``raster.raster_triangles``, the same texels as
+holds its centre ``((c + 0.5) / size, (r + 0.5) / size)`` (``raster.raster_spans``: the texels of
 ``raster.raster_mask``). Its surface point is the triangle's world-space corners weighted by the barycentric
 coordinates of that centre in UV space, and its normal is the triangle's true (geometric, winding-order)
 normal — what Cycles' bake evaluates a shader at (its first sample is the texel centre) and what the
@@ -15,15 +15,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .raster import raster_triangles
+from .raster import raster_spans
 
 
 @dataclass
 class TexelGeometry:
-    """The texels inside UV islands, flattened in row-major order (row 0 = bottom)."""
+    """The texels inside UV islands (row 0 = bottom), listed span by span."""
 
     size: int
-    index: np.ndarray      # (M,) int64 flat texel index r * size + c, ascending
+    index: np.ndarray      # (M,) int64 flat texel index r * size + c
     position: np.ndarray   # (3, M) float64 world-space surface point (one row per axis: fast per-axis math)
     triangle: np.ndarray   # (M,) int64 index of the texel's triangle
     corners: np.ndarray    # (T, 3, 3) float64 world-space corners of the triangles
@@ -36,7 +36,13 @@ class TexelGeometry:
 
     @property
     def cols(self) -> np.ndarray:
-        return self.index % self.size
+        return self.index - self.rows * self.size
+
+    def part(self, lo: int, hi: int) -> TexelGeometry:
+        """The texels lo..hi-1 (views of the arrays, the same triangles)."""
+        return TexelGeometry(size=self.size, index=self.index[lo:hi], position=self.position[:, lo:hi],
+                             triangle=self.triangle[lo:hi], corners=self.corners, normal=self.normal,
+                             plane=self.plane)
 
     def mask(self) -> np.ndarray:
         """(size, size) bool: True at the texels inside UV islands."""
@@ -46,27 +52,30 @@ class TexelGeometry:
 
 
 def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometry:
-    """Surface point and normal of every texel inside a UV triangle.
+    """Surface point of every texel inside a UV triangle, span by span (``raster.raster_spans``).
 
-    uv: (T, 3, 2) UV coordinates of the triangles' corners; world: (T, 3, 3) their world positions.
+    uv: (T, 3, 2) UV coordinates of the triangles' corners; world: (T, 3, 3) their world positions. A texel in
+    the spans of several (overlapping) UV triangles is listed once per triangle.
     """
     uv_px = np.asarray(uv, dtype=np.float64) * size
     w = np.asarray(world, dtype=np.float64)
-    tri_map = raster_triangles(uv_px[..., 0], uv_px[..., 1], size, size).ravel()
-    index = np.nonzero(tri_map >= 0)[0]
-    tri = tri_map[index]
-    qx = (index % size).astype(np.float64) + 0.5
-    qy = (index // size).astype(np.float64) + 0.5
-    # per triangle, the world position is affine in the texel coordinates: P = A·qx + B·qy + C
+    row, c0, c1, tri_s = raster_spans(uv_px[..., 0], uv_px[..., 1], size, size)
+    n = c1 - c0 + 1
+    offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)   # texel's place in its span
+    tri = np.repeat(tri_s, n)
+    index = np.repeat(row * size + c0, n) + offset
+    # per triangle the world position is affine in the texel coordinates, P = A·x + B·y + C: evaluate it at the
+    # first texel centre of each span, then step by A along the span
     A, B, C = _affine_maps(uv_px, w)
     position = np.empty((3, len(index)))
     for k in range(3):
-        position[k] = np.take(A[:, k], tri) * qx + np.take(B[:, k], tri) * qy + np.take(C[:, k], tri)
-    n = np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
-    return TexelGeometry(size=int(size), index=index, position=position, triangle=tri, corners=w, normal=n,
-                         plane=np.einsum("tk,tk->t", n, w[:, 0]))
+        start = A[tri_s, k] * (c0 + 0.5) + B[tri_s, k] * (row + 0.5) + C[tri_s, k]
+        position[k] = np.repeat(start, n) + offset * np.repeat(A[tri_s, k], n)
+    nrm = np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
+    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+    nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1.0), 0.0)
+    return TexelGeometry(size=int(size), index=index, position=position, triangle=tri, corners=w, normal=nrm,
+                         plane=np.einsum("tk,tk->t", nrm, w[:, 0]))
 
 
 def _affine_maps(t: np.ndarray, w: np.ndarray):

@@ -226,4 +226,4 @@ def test_operator_reports_the_gains(mods, sample, tmp_path, capfd):
     assert f"{photos[1].name}: reference" in capfd.readouterr().out
     assert bpy.ops.linepose.bake_texture(filepath=out, size=128, level=False) == {'FINISHED'}
     text = capfd.readouterr().out
-    assert "leveling off" in text and "reference" not in text
+    assert "Colours not levelled" in text and "reference" not in text
