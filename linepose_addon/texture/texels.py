@@ -55,7 +55,8 @@ def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometr
     """Surface point of every texel inside a UV triangle, span by span (``raster.raster_spans``).
 
     uv: (T, 3, 2) UV coordinates of the triangles' corners; world: (T, 3, 3) their world positions. A texel in
-    the spans of several (overlapping) UV triangles is listed once per triangle.
+    the spans of several UV triangles (its centre on a shared edge, or overlapping UVs) is listed once, for one
+    of them.
     """
     uv_px = np.asarray(uv, dtype=np.float64) * size
     w = np.asarray(world, dtype=np.float64)
@@ -64,6 +65,9 @@ def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometr
     offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)   # texel's place in its span
     tri = np.repeat(tri_s, n)
     index = np.repeat(row * size + c0, n) + offset
+    owner = np.empty(size * size, dtype=np.int64)
+    owner[index] = np.arange(len(index))
+    keep = owner[index] == np.arange(len(index))   # one entry per texel
     # per triangle the world position is affine in the texel coordinates, P = A·x + B·y + C: evaluate it at the
     # first texel centre of each span, then step by A along the span
     A, B, C = _affine_maps(uv_px, w)
@@ -71,6 +75,8 @@ def texel_geometry(uv: np.ndarray, world: np.ndarray, size: int) -> TexelGeometr
     for k in range(3):
         start = A[tri_s, k] * (c0 + 0.5) + B[tri_s, k] * (row + 0.5) + C[tri_s, k]
         position[k] = np.repeat(start, n) + offset * np.repeat(A[tri_s, k], n)
+    if not keep.all():
+        index, tri, position = index[keep], tri[keep], position[:, keep]
     nrm = np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
     length = np.linalg.norm(nrm, axis=1, keepdims=True)
     nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1.0), 0.0)

@@ -253,6 +253,7 @@ def test_texel_geometry_rasterises_like_raster_mask_and_interpolates_the_corners
     geom = tx.texels.texel_geometry(uv, world, size)
     mask = tx.raster.raster_mask(uv[..., 0] * size, uv[..., 1] * size, size, size)
     assert np.array_equal(geom.mask(), mask)
+    assert len(np.unique(geom.index)) == len(geom.index)      # a texel on a shared edge is listed once
     # each texel's point: barycentric coordinates of its centre in its UV triangle, applied to the corners
     q = np.stack([geom.cols + 0.5, geom.rows + 0.5], -1)
     t = uv[geom.triangle] * size
