@@ -36,12 +36,12 @@ class PhotoPixels:
     _clip: np.ndarray | None = None
 
     def packed(self) -> np.ndarray:
-        """(h·w,) uint32: the sRGB codes of a pixel in one word (R in the low byte; one gather per pixel)."""
+        """(h·w,) uint32: the sRGB codes of a pixel in one word (bytes R, G, B, 0; one gather per pixel)."""
         if self._packed is None:
             h, w = self.rgb.shape[:2]
             rgba = np.zeros((h * w, 4), dtype=np.uint8)
             rgba[:, :3] = self.rgb.reshape(-1, 3)
-            self._packed = rgba.view("<u4").ravel()
+            self._packed = rgba.view(np.uint32).ravel()
         return self._packed
 
     def clip_map(self) -> np.ndarray | None:
@@ -97,9 +97,11 @@ def view_texels(geom, cam: ViewCamera, photo: PhotoPixels, opts, offsets: np.nda
     C = cam.centre
     facing = geom.normal @ C - geom.plane   # (T,) (C − P) · n, the same at every point of a triangle
     cand = np.nonzero(np.take(_candidate_triangles(geom, cam, facing, opts.min_cos), geom.triangle))[0]
-    P = geom.position[:, cand]
     V = cam.V
-    X, Y, Z = (V[k, 0] * P[0] + V[k, 1] * P[1] + V[k, 2] * P[2] + V[k, 3] for k in range(3))
+    X, Y, Z = V[:3, :3] @ geom.position[:, cand]
+    X += V[0, 3]
+    Y += V[1, 3]
+    Z += V[2, 3]
     ax, bx, ay, by = cam.coefficients
     with np.errstate(divide="ignore", invalid="ignore"):
         iz = 1.0 / Z
@@ -201,9 +203,9 @@ def sample_bilinear(photo: PhotoPixels, x: np.ndarray, y: np.ndarray) -> tuple[n
     clipped = np.zeros(len(fx), dtype=bool) if clip_map is None else np.take(clip_map, corners[0])
     out = np.empty((3, len(fx)), dtype=np.float32)
     if photo.srgb:
-        taps = [np.take(photo.packed(), c) for c in corners]
+        taps = [np.take(photo.packed(), c).view(np.uint8).reshape(-1, 4) for c in corners]
         for k in range(3):
-            f = [((t >> np.uint32(8 * k)) & np.uint32(255)).astype(np.float32) for t in taps]
+            f = [t[:, k].astype(np.float32) for t in taps]
             top = f[0] + (f[1] - f[0]) * tx
             bottom = f[2] + (f[3] - f[2]) * tx
             out[k] = top + (bottom - top) * ty
