@@ -103,7 +103,6 @@ class Bench:
         import bpy  # (after isolated_user_dirs)
         import make_sample
         import numpy as np
-        from mathutils import Matrix
 
         self.a, self.bpy, self.np, self.make_sample = a, bpy, np, make_sample
         mod = addon.__name__ + ".linepose_addon."
@@ -122,17 +121,7 @@ class Bench:
         self.N = N = a.size
         self.T = self.load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
 
-        # --- true cameras and photos
-        self.true_views = {}
-        for name, c in truth["cameras"].items():
-            cd = bpy.data.cameras.new("true " + name)
-            cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
-            cam = bpy.data.objects.new("true " + name, cd)
-            scene.collection.objects.link(cam)
-            cam.matrix_world = Matrix(c["matrix_world"])
-            img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
-            self.true_views[name] = self.projection.PhotoView(name="true " + name, image=img, camera=cam)
-        bpy.context.view_layer.update()
+        self.true_views = true_views(self.projection, SAMPLE, truth, prefix="true ")
 
         # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
         self.bvh = make_sample.scene_bvh(occluders)
@@ -289,7 +278,7 @@ class Bench:
             t_bake.append(bake_only)
         m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
         print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
-        print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
+        print(f"   LinePose projection + bake (depth map, texels, PNG): {m_lp:.2f} s "
               f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
         print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
               f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
@@ -386,21 +375,42 @@ class Bench:
 TODAY, OFF, NEW = "today's blend (Cycles)", "LinePose, leveling off", "LinePose (leveling, selection)"
 
 
+def true_views(projection, sample_dir, truth, prefix=""):
+    """{camera name: PhotoView} of the sample's photos with their true cameras (added to the open scene)."""
+    import bpy
+    from mathutils import Matrix
+
+    views = {}
+    for name, c in truth["cameras"].items():
+        cd = bpy.data.cameras.new(prefix + name)
+        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
+        cam = bpy.data.objects.new(prefix + name, cd)
+        bpy.context.scene.collection.objects.link(cam)
+        cam.matrix_world = Matrix(c["matrix_world"])
+        img = bpy.data.images.load(os.path.join(sample_dir, c["photo"]))
+        views[name] = projection.PhotoView(name=prefix + name, image=img, camera=cam)
+    bpy.context.view_layer.update()
+    return views
+
+
 SENTINEL = 1000.0  # emitted by the Cycles bakes below where nothing is painted (colours are <= 1)
 
 
-def altered_photo(bpy, np, bake, view, gains, path):
-    """The view's photo times ``gains`` in linear RGB, written as an 8-bit sRGB PNG at ``path`` and loaded."""
+def altered_photo(bpy, np, bake, view, gains, path, value=None):
+    """The view's photo times ``gains`` in linear RGB (or every pixel = the sRGB ``value``), written as an 8-bit
+    sRGB PNG at ``path`` and loaded."""
     img = view.image
     w, h = img.size
     px = np.empty(w * h * 4, np.float32)
     img.pixels.foreach_get(px)
     px = px.reshape(h, w, 4)
-    lin = bake.srgb_decode(px[..., :3].astype(np.float64)) * np.asarray(gains)
+    if value is None:
+        px[..., :3] = bake.srgb_bytes(bake.srgb_decode(px[..., :3].astype(np.float64)) * np.asarray(gains)) / 255.0
+    else:
+        px[..., :3] = value
+    px[..., 3] = 1.0
     out = bpy.data.images.new("altered " + view.name, w, h, alpha=False)
-    q = np.ones((h, w, 4), np.float32)
-    q[..., :3] = bake.srgb_bytes(lin) / np.float32(255.0)
-    out.pixels.foreach_set(q.ravel())
+    out.pixels.foreach_set(px.ravel())
     out.filepath_raw = path
     out.file_format = 'PNG'
     out.save()

@@ -14,14 +14,12 @@
 import importlib
 import os
 
+import bench_texture  # examples/bench_texture.py: the true cameras, the Cycles bake of the projection material
 import bpy
-import make_sample  # examples/make_sample.py: material and bake helpers of the sample
 import numpy as np
 import pytest
 from lp_helpers import load_json
 from mathutils import Matrix
-
-SENTINEL = 1000.0
 
 
 @pytest.fixture
@@ -33,39 +31,12 @@ def mods(linepose):
 @pytest.fixture
 def views(mods, sample):
     """The sample's two photos with their true cameras: {name: PhotoView}."""
-    truth = load_json(os.path.join(sample, "truth.json"))
-    scene = bpy.context.scene
-    out = {}
-    for name, c in truth["cameras"].items():
-        cd = bpy.data.cameras.new("true " + name)
-        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
-        cam = bpy.data.objects.new("true " + name, cd)
-        scene.collection.objects.link(cam)
-        cam.matrix_world = Matrix(c["matrix_world"])
-        img = bpy.data.images.load(os.path.join(sample, c["photo"]))
-        out[name] = mods["projection"].PhotoView(name=name, image=img, camera=cam)
-    bpy.context.view_layer.update()
-    return out
+    return bench_texture.true_views(mods["projection"], sample, load_json(os.path.join(sample, "truth.json")))
 
 
 def _photo_file(bake, view, path, gains=None, value=None):
-    """Write the view's photo times ``gains`` in linear RGB (or every pixel = ``value``, sRGB) as an 8-bit PNG
-    and load it."""
-    w, h = view.image.size
-    px = np.empty(w * h * 4, np.float32)
-    view.image.pixels.foreach_get(px)
-    px = px.reshape(h, w, 4)
-    if value is not None:
-        px[..., :3] = value
-    else:
-        px[..., :3] = bake.srgb_bytes(bake.srgb_decode(px[..., :3].astype(np.float64)) * np.asarray(gains)) / 255.0
-    img = bpy.data.images.new(os.path.basename(path), w, h)
-    img.pixels.foreach_set(px.ravel())
-    img.filepath_raw = path
-    img.file_format = 'PNG'
-    img.save()
-    bpy.data.images.remove(img)
-    return bpy.data.images.load(path)
+    """The view's photo times ``gains`` in linear RGB (or every pixel = ``value``), as an 8-bit PNG, loaded."""
+    return bench_texture.altered_photo(bpy, np, bake, view, gains, path, value=value)
 
 
 def _bake(mods, views, path, level=True, reference=None, size=256):
@@ -157,30 +128,12 @@ def test_numpy_bake_matches_the_cycles_bake_of_the_projection_material(mods, vie
     obj = bpy.data.objects["Building"]
     vs = [views["photo"], views["photo2"]]
     N = 256
-    groups = proj.build_views(vs)
-
-    def build(nt, sock):
-        color, unc = proj.blend_nodes(nt, groups)
-        add = nt.nodes.new("ShaderNodeVectorMath")
-        add.operation = 'MULTIPLY_ADD'
-        nt.links.new(unc, add.inputs[0])
-        add.inputs[1].default_value = (SENTINEL,) * 3
-        nt.links.new(color, add.inputs[2])
-        nt.links.new(add.outputs[0], sock)
-
-    mat = make_sample.emission_material("cycles blend", build)
-    img = bpy.data.images.new("cycles blend", N, N, alpha=True, float_buffer=True)
-    img.colorspace_settings.is_data = True
-    img.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
-    make_sample.bake_into(bpy.context.scene, obj, mat, img, "EMIT", 16, "UVMap")
-    px = np.empty(N * N * 4, np.float32)
-    img.pixels.foreach_get(px)
-    cyc = px.reshape(N, N, 4)[..., :3]
+    cyc = bench_texture.cycles_blend(bpy, np, proj, bpy.context.scene, obj, vs, N)
     bake = mods["bake"]
     opt = bake.BakeOptions(size=N, projection=proj.ProjectionOptions(sharpness=1.0),
                            leveling=bake.LevelOptions(enabled=False))
     res = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "np.png"), opt)
-    cyc_cov = res.islands & (cyc[..., 0] < SENTINEL / 2)
+    cyc_cov = res.islands & (cyc[..., 0] < bench_texture.SENTINEL / 2)
     both = cyc_cov & res.covered
     differ = int((cyc_cov ^ res.covered).sum())
     d = np.abs(cyc[both] - res.linear[both])
