@@ -74,7 +74,8 @@ def _args(argv):
     p.add_argument("--save", default=None, help="output .blend (default: ./textured.blend)")
     p.add_argument("--no-level", action="store_true", help="blend the photos as they are (no colour leveling)")
     p.add_argument("--reference", default=None,
-                   help="photo (file or name) whose exposure the others are levelled to (default: the first)")
+                   help="the --photo (path or file name) whose colours are kept; the others are levelled to it "
+                        "(default: the first)")
     p.add_argument("--keep-projection", action="store_true",
                    help="leave the live projection material on the object instead of the baked texture")
     p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
@@ -95,6 +96,9 @@ def _args(argv):
         assert len(a.fill) == 4
     except (ValueError, AssertionError):
         p.error(f"--fill must be r,g,b, got {a.fill!r}")
+    if a.reference is not None and not any(a.reference in (f, os.path.basename(f)) or
+                                           os.path.abspath(a.reference) == os.path.abspath(f) for f in a.photo):
+        p.error(f"--reference {a.reference!r} is none of the photos ({', '.join(map(os.path.basename, a.photo))})")
     a.save = os.path.abspath(a.save or "textured.blend")
     a.out_image = os.path.abspath(a.out_image or os.path.splitext(a.save)[0] + "_texture.png")
     return a

@@ -9,10 +9,11 @@ angle × resolution on the surface ^ power; see sampling.py). Its selection weig
 and the texel's colour is ``Σ s_i · m_i · c_i / Σ s_i`` (``m_i`` the photo's leveling factor there). With
 ``sharpness = 1`` this is ``Σ w_i c_i / Σ w_i`` with the node group's weights ``w = feather · quality`` —
 the live projection material's blend. Higher values let the photo that sees the surface best dominate: at
-``sharpness = 4`` (with the resolution term's power of 2) a photo with 20 % more pixels on the surface
-already takes about 2/3 of the weight, so a blurred (distant) or grazing photo no longer washes out a sharp
-frontal one, while photos of equal quality still blend over a band where the selection changes — so the seam
-falls where the views are equally good, and seam leveling (leveling.py) makes them agree there. The feather is
+``sharpness = 4`` (with the resolution term's power of 2) a photo with 20 % more pixels per square metre of
+surface takes about 80 % of the weight (1.2^(2·4) ≈ 4.3 : 1, against 1.44 : 1 for the plain blend), so a
+blurred (distant) or grazing photo no longer washes out a sharp frontal one, while photos of equal quality
+still blend over a band where the selection changes — the seam falls where the views are equally good, and the
+leveling (leveling.py) makes them agree there. The feather is
 not sharpened: seams at a frame border or occlusion edge stay as soft as before. Normalising by the best
 quality keeps the weights in range whatever the scale of the scene; the best photo's weight is its feather,
 never 0, so the coverage is exactly the union of what the photos see.

@@ -51,7 +51,22 @@ def test_wheel_mode_bakes_both_photos(tmp_path):
                            *_args(d, tmp_path)], capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "baked 2 photo(s) into 'Building'" in proc.stdout
+    # the photos are levelled to the first one and their gains printed
+    assert "leveling: photo.jpg: reference ×(1.000, 1.000, 1.000)" in proc.stdout, proc.stdout[-2000:]
+    assert "leveling: photo2.jpg: ×(" in proc.stdout
     _check_outputs(tmp_path, d, 96)
+
+
+@pytest.mark.usefixtures("linepose")
+def test_wheel_mode_unknown_reference_exit_2(tmp_path):
+    d = copy_sample(tmp_path)
+    proc = subprocess.run([sys.executable, SCRIPT, "--blend", os.path.join(d, "building.blend"),
+                           *_args(d, tmp_path), "--reference", "nope.jpg"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+    last = [ln for ln in proc.stderr.splitlines() if ln.strip()][-1]
+    assert last.startswith("texture_from_photo: error: --reference 'nope.jpg' is none of the photos"), last
+    assert "Traceback" not in proc.stderr and not os.path.exists(str(tmp_path / "out.blend"))
 
 
 @pytest.mark.parametrize("change, message", [
