@@ -27,7 +27,8 @@ For each photo (a ``PhotoView``: the image and the Blender camera that sees it):
 
 The projection material shows ``Σ wᵢ cᵢ / Σ wᵢ`` as emission where ``Σ wᵢ > 0`` and the object's original
 material (or a fill colour) elsewhere, in Material Preview and in renders. Re-running after a new solve rebuilds
-the depth maps and matrices. The bake (``bake.py``) uses the same node groups.
+the depth maps and matrices. The bake (``bake.py``) evaluates the same terms with NumPy at the texels
+(``texture/sampling.py``), then levels and selects between the photos.
 
 Where the parts live
 --------------------
