@@ -328,8 +328,8 @@ class Bench:
     def linepose_bake(self, views, label, which):
         bake = self.bake
         if label == OFF:
-            opt = bake.BakeOptions(size=self.N, projection=self.projection.ProjectionOptions(sharpness=1.0),
-                                   leveling=bake.LevelOptions(enabled=False))
+            plain = self.projection.ProjectionOptions(sharpness=1.0, handover=0.0)  # the live material's blend
+            opt = bake.BakeOptions(size=self.N, projection=plain, leveling=bake.LevelOptions(enabled=False))
         else:
             opt = bake.BakeOptions(size=self.N, leveling=bake.LevelOptions(reference=views[0].name))
         r = bake.bake_photos(self.scene, self.obj, views, os.path.join(self.out, f"five_{which}_{label[:8]}.png"),

@@ -41,7 +41,7 @@ import numpy as np
 
 from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
 from .texture.common import BakeError, ProjectionOptions
-from .texture.composite import blend_views, concat_blends
+from .texture.composite import blend_views, concat_blends, selection_weights, smooth_weights
 from .texture.leveling import Leveling, LevelOptions, block_of, level_photos, unlevelled
 from .texture.materials import new_node_material
 from .texture.sampling import concat_texels, texels_between, view_texels
@@ -248,16 +248,23 @@ def _parts(n: int) -> np.ndarray:
     return np.linspace(0, n, max(1, min(os.cpu_count() or 1, 8)) + 1).astype(int)
 
 
-def _blend(geom: TexelGeometry, seen, leveling: Leveling, sharpness: float):
-    """The levelled blend of the photos at every texel, a part of the texels per worker thread."""
+def _blend(geom: TexelGeometry, seen, leveling: Leveling, opts):
+    """The levelled blend of the photos at every texel (view selection: ``composite``), a part of the texels
+    per worker thread."""
+    weights = selection_weights(len(geom.index), seen, opts.sharpness)
+    weights = smooth_weights(weights, seen, geom.index, geom.size, int(round(opts.handover * geom.size)))
     bounds = _parts(len(geom.index))
 
     def part(lo, hi):
-        views = [texels_between(v, lo, hi) for v in seen]
+        views, parts_w = [], []
+        for v, w in zip(seen, weights):
+            a, b = np.searchsorted(v.index, [lo, hi])
+            views.append(texels_between(v, lo, hi))
+            parts_w.append(w[a:b])
         sub = geom.part(lo, hi)
         rows, cols = sub.rows, sub.cols
         factors = [leveling.factor(i, rows[v.index], cols[v.index], geom.size) for i, v in enumerate(views)]
-        return blend_views(hi - lo, views, sharpness, factors)
+        return blend_views(hi - lo, views, parts_w, factors)
 
     with ThreadPoolExecutor(max_workers=len(bounds) - 1) as pool:
         return concat_blends(list(pool.map(part, bounds[:-1], bounds[1:])))
@@ -317,7 +324,7 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     seen = _view_texels(views, geom, opt, offsets, progress)
     progress(0.7, "leveling")
     leveling = _level(views, geom, seen, opt)
-    blend = _blend(geom, seen, leveling, opt.projection.sharpness)
+    blend = _blend(geom, seen, leveling, opt.projection)
     progress(0.85, "writing images")
 
     fill = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)

@@ -37,3 +37,4 @@ class ProjectionOptions:
     ramp_cos: float = 0.25       # weights ramp from 0 at min_cos to full at ramp_cos
     power: float = 2.0           # exponent of the resolution-on-surface weight
     sharpness: float = 4.0       # view selection in the bake (composite.py); 1 = the plain blend of the weights
+    handover: float = 1 / 128    # the bake's hand-over band between photos, half-width in texture widths (0: none)

@@ -7,16 +7,22 @@ angle × resolution on the surface ^ power; see sampling.py). Its selection weig
     s_i = feather_i · (quality_i / max_j quality_j) ^ sharpness
 
 and the texel's colour is ``Σ s_i · m_i · c_i / Σ s_i`` (``m_i`` the photo's leveling factor there). With
-``sharpness = 1`` this is ``Σ w_i c_i / Σ w_i`` with the node group's weights ``w = feather · quality`` —
-the live projection material's blend. Higher values let the photo that sees the surface best dominate: at
-``sharpness = 4`` (with the resolution term's power of 2) a photo with 20 % more pixels per square metre of
-surface takes about 80 % of the weight (1.2^(2·4) ≈ 4.3 : 1, against 1.44 : 1 for the plain blend), so a
-blurred (distant) or grazing photo no longer washes out a sharp frontal one, while photos of equal quality
-still blend over a band where the selection changes — the seam falls where the views are equally good, and the
-leveling (leveling.py) makes them agree there. The feather is
-not sharpened: seams at a frame border or occlusion edge stay as soft as before. Normalising by the best
-quality keeps the weights in range whatever the scale of the scene; the best photo's weight is its feather,
-never 0, so the coverage is exactly the union of what the photos see.
+``sharpness = 1`` (and no smoothing, below) this is ``Σ w_i c_i / Σ w_i`` with the node group's weights
+``w = feather · quality`` — the live projection material's blend. Higher values let the photo that sees the
+surface best dominate: at ``sharpness = 4`` (with the resolution term's power of 2) a photo with 20 % more
+pixels per square metre of surface takes about 80 % of the weight (1.2^(2·4) ≈ 4.3 : 1, against 1.44 : 1 for
+the plain blend), so a blurred (distant) or grazing photo no longer washes out a sharp frontal one. Normalising
+by the best quality keeps the weights in range whatever the scale of the scene.
+
+Sharper weights make sharper hand-overs, and two photos never agree texel for texel (noise, blur, JPEG), so
+a hand-over within a texel or two shows as a line even after leveling — and the weights themselves jump at a
+crease (the view angle changes) or where a photo's coverage ends (an occlusion edge: the better photo would
+dominate up to its last texel). ``smooth_weights`` therefore spreads every hand-over over a band of texture
+texels: each photo's weight is averaged over a box of ``2r + 1`` texels, then faded to (almost) 0 towards the
+edge of what the photo sees, over the same width, so another photo that sees on takes over before it. Inside a
+region one photo dominates nothing changes; colours are never averaged across texels (only the weights), so
+the texture stays as sharp as the best photo. Every weight stays > 0 where its photo sees: the coverage is
+exactly the union of what the photos see.
 """
 
 from __future__ import annotations
@@ -35,18 +41,52 @@ class Blend:
     dominant: np.ndarray  # (M,) int16: the photo with the largest selection weight, -1 where none
 
 
-def blend_views(n_texels: int, views: list, sharpness: float = 1.0, factors=None) -> Blend:
-    """Blend the ``views`` (``sampling.ViewTexels``) over ``n_texels`` texels; ``factors[i]`` is None or the
-    (3, K_i) multiplier of view i's colours (its leveling)."""
+def selection_weights(n_texels: int, views: list, sharpness: float = 1.0) -> list:
+    """Per view (K_i,) its selection weight ``feather · (quality / best quality at the texel) ^ sharpness``."""
     best = np.zeros(n_texels)
     for v in views:
         best[v.index] = np.maximum(best[v.index], v.quality)
+    return [v.feather * _relative(v.quality, best[v.index], sharpness) for v in views]
+
+
+def smooth_weights(weights: list, views: list, texel: np.ndarray, size: int, radius: int) -> list:
+    """Each view's selection weights (per view (K_i,)) averaged over a (2·radius + 1)² box of texels of the
+    size² texture and faded towards the edge of what the view sees (see the module docstring); ``texel`` (M,)
+    is the flat texel index of every geometry texel."""
+    if radius <= 0:
+        return weights
+    out = []
+    for w, v in zip(weights, views):
+        img = np.zeros(size * size, dtype=np.float32)
+        flat = texel[v.index]
+        img[flat] = w
+        img = _box(_box(img.reshape(size, size), radius, 0), radius, 1).ravel()[flat].astype(np.float64)
+        seen = np.zeros(size * size, dtype=np.float32)
+        seen[flat] = 1.0
+        frac = _box(_box(seen.reshape(size, size), radius, 0), radius, 1).ravel()[flat]
+        img *= np.clip(2.0 * frac - 1.0, 1e-6, 1.0)   # 0 at the edge of what it sees, 1 at r texels inside
+        out.append(np.maximum(img, 1e-12 * w))
+    return out
+
+
+def _box(a: np.ndarray, r: int, axis: int) -> np.ndarray:
+    """Mean over a window of 2r + 1 along ``axis`` (zeros beyond the border)."""
+    c = np.cumsum(np.pad(a, [(r + 1, r) if k == axis else (0, 0) for k in range(2)]), axis=axis, dtype=np.float64)
+    n = a.shape[axis]
+    hi = np.take(c, np.arange(2 * r + 1, 2 * r + 1 + n), axis=axis)
+    lo = np.take(c, np.arange(0, n), axis=axis)
+    return ((hi - lo) / (2 * r + 1)).astype(np.float32)
+
+
+def blend_views(n_texels: int, views: list, weights: list, factors=None) -> Blend:
+    """Blend the ``views`` (``sampling.ViewTexels``) over ``n_texels`` texels with their selection ``weights``
+    (``selection_weights``, per view (K_i,)); ``factors[i]`` is None or the (3, K_i) multiplier of view i's
+    colours (its leveling)."""
     num = np.zeros((3, n_texels), dtype=np.float32)
     den = np.zeros(n_texels)
     top = np.zeros(n_texels)
     dominant = np.full(n_texels, -1, dtype=np.int16)
-    for i, v in enumerate(views):
-        s = v.feather * _relative(v.quality, best[v.index], sharpness)
+    for i, (v, s) in enumerate(zip(views, weights)):
         c = v.colour if factors is None or factors[i] is None else v.colour * factors[i]
         s32 = s.astype(np.float32)
         for k in range(3):

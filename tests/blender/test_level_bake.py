@@ -130,7 +130,7 @@ def test_numpy_bake_matches_the_cycles_bake_of_the_projection_material(mods, vie
     N = 256
     cyc = bench_texture.cycles_blend(bpy, np, proj, bpy.context.scene, obj, vs, N)
     bake = mods["bake"]
-    opt = bake.BakeOptions(size=N, projection=proj.ProjectionOptions(sharpness=1.0),
+    opt = bake.BakeOptions(size=N, projection=proj.ProjectionOptions(sharpness=1.0, handover=0.0),
                            leveling=bake.LevelOptions(enabled=False))
     res = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "np.png"), opt)
     cyc_cov = res.islands & (cyc[..., 0] < bench_texture.SENTINEL / 2)

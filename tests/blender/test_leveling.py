@@ -7,7 +7,8 @@ texels.py, sampling.py):
   named so; a smooth exposure ramp across one photo is taken out by the local correction, which stays smooth;
   equal photos give gains of 1 and no correction;
 - composite: sharpness 1 is the plain weighted blend, higher sharpness lets the better photo dominate, the
-  coverage is the union and never depends on the weights;
+  coverage is the union and never depends on the weights; the smoothing turns a one-texel hand-over into a
+  ramp that ends where the better photo's coverage ends;
 - texels: the rasteriser gives the texels ``raster_mask`` gives, the surface points are the barycentric
   interpolation of the corners, the margin is the mean of the filled neighbours ring by ring;
 - sampling: bilinear samples against a direct formula (sRGB codes interpolated, then decoded);
@@ -226,20 +227,53 @@ def test_sharpness_one_is_the_weighted_blend_and_higher_selects(tx):
                         feather=np.array([1.0, 1.0, 0.5, 1.0]), quality=np.array([1.0, 2.0, 1.0, 1e-30]))
     b = SimpleNamespace(index=np.array([2, 3, 4]), colour=np.full((3, 3), 0.6, np.float32),
                         feather=np.array([1.0, 1.0, 1e-9]), quality=np.array([1.5, 1.0, 3.0]))
-    blend = tx.composite.blend_views(M, [a, b], 1.0)
+    comp = tx.composite
+
+    def blend(sharpness, factors=None):
+        return comp.blend_views(M, [a, b], comp.selection_weights(M, [a, b], sharpness), factors)
+
+    plain = blend(1.0)
     w_a, w_b = 0.5 * 1.0, 1.0 * 1.5                      # texel 2: weights = feather · quality
-    assert np.allclose(blend.colour[:, 2], (0.2 * w_a + 0.6 * w_b) / (w_a + w_b))
-    assert np.allclose(blend.colour[:, 0], 0.2) and np.allclose(blend.colour[:, 4], 0.6)
-    assert list(blend.covered) == [True, True, True, True, True, False]
-    assert list(blend.dominant) == [0, 0, 1, 1, 1, -1]
-    sharp = tx.composite.blend_views(M, [a, b], 8.0)
-    assert abs(sharp.colour[0, 2] - 0.6) < abs(blend.colour[0, 2] - 0.6)   # the better photo takes over
-    assert np.array_equal(sharp.covered, blend.covered)
+    assert np.allclose(plain.colour[:, 2], (0.2 * w_a + 0.6 * w_b) / (w_a + w_b))
+    assert np.allclose(plain.colour[:, 0], 0.2) and np.allclose(plain.colour[:, 4], 0.6)
+    assert list(plain.covered) == [True, True, True, True, True, False]
+    assert list(plain.dominant) == [0, 0, 1, 1, 1, -1]
+    sharp = blend(8.0)
+    assert abs(sharp.colour[0, 2] - 0.6) < abs(plain.colour[0, 2] - 0.6)   # the better photo takes over
+    assert np.array_equal(sharp.covered, plain.covered)
     # texel 3: photo a's quality is 1e-30 of photo b's; texel 4: photo b's feather is tiny but it is alone
     assert np.allclose(sharp.colour[:, 3], 0.6, atol=1e-6) and np.allclose(sharp.colour[:, 4], 0.6)
     # leveling factors multiply a photo's colours before the blend
-    lev = tx.composite.blend_views(M, [a, b], 1.0, [np.full((3, 4), 3.0, np.float32), None])
+    lev = blend(1.0, [np.full((3, 4), 3.0, np.float32), None])
     assert np.allclose(lev.colour[:, 0], 0.6) and np.allclose(lev.colour[:, 2], 0.6)
+
+
+def test_smoothing_spreads_a_hand_over_and_fades_at_coverage_edges(tx):
+    """Two photos on a strip of texels: photo a sees columns 0..39, photo b 20..63, a is much better. Without
+    smoothing a keeps everything it sees and b takes over in one texel at column 40; with smoothing the
+    hand-over is a ramp that ends where a's coverage ends, and nothing changes far from it."""
+    size, r = 64, 6
+    rows, cols = np.mgrid[0:size, 0:size]
+    texel = (rows * size + cols).ravel()
+    ia = np.nonzero((texel % size) < 40)[0]
+    ib = np.nonzero((texel % size) >= 20)[0]
+
+    def view(index, q, c):
+        return SimpleNamespace(index=index, colour=np.full((3, len(index)), c, np.float32),
+                               feather=np.ones(len(index)), quality=np.full(len(index), q))
+
+    a, b = view(ia, 10.0, 0.2), view(ib, 1.0, 0.6)
+    comp = tx.composite
+    w = comp.selection_weights(len(texel), [a, b], 4.0)
+    hard = comp.blend_views(len(texel), [a, b], w).colour[0].reshape(size, size)[32]
+    smooth_w = comp.smooth_weights(w, [a, b], texel, size, r)
+    soft = comp.blend_views(len(texel), [a, b], smooth_w).colour[0].reshape(size, size)[32]
+    assert np.allclose(hard[:40], 0.2, atol=1e-3) and np.allclose(hard[40:], 0.6)   # a one-texel step
+    assert np.allclose(soft[:40 - 2 * r], 0.2, atol=1e-3) and np.allclose(soft[40:], 0.6)
+    ramp = soft[40 - 2 * r:41]
+    assert np.all(np.diff(ramp) >= -1e-6) and np.max(np.diff(ramp)) < 0.5 * 0.4   # no step of half the jump
+    assert all(np.all(sw > 0) for sw in smooth_w)                                  # the coverage is kept
+    assert comp.smooth_weights(w, [a, b], texel, size, 0) is w
 
 
 # --- texels --------------------------------------------------------------------------------------------------
