@@ -131,6 +131,10 @@ def _check(obj, views, out_path, opt: BakeOptions):
         raise BakeError(f"Bake size must be between 16 and 16384 texels, got {opt.size}")
     if opt.margin < 0:
         raise BakeError(f"Bake margin must be >= 0, got {opt.margin}")
+    names = [v.name for v in views]
+    if opt.leveling.reference is not None and opt.leveling.reference not in names:
+        raise BakeError(f"Reference photo '{opt.leveling.reference}' is not among the photos baked "
+                        f"({', '.join(names)})")
     _check_path(out_path, "texture")
     _check_path(opt.mask_path, "mask")
     _check_bakeable(obj)
@@ -294,8 +298,6 @@ def _view_texels(views, geom, opt: BakeOptions, offsets, progress) -> list:
 def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
     names = [v.name for v in views]
     lo = opt.leveling
-    if lo.reference is not None and lo.reference not in names:
-        raise BakeError(f"Reference photo '{lo.reference}' is not among the photos baked ({', '.join(names)})")
     if not lo.enabled or len(views) < 2:
         return unlevelled(names, "off" if not lo.enabled else "alone")
     lo = dataclasses.replace(lo, grid=max(1, min(lo.grid, geom.size // 8)))  # blocks of at least 8 x 8 texels

@@ -88,6 +88,29 @@ def test_equal_exposures_change_nothing_measurable(mods, views, tmp_path):
     assert d.mean() < 0.5, d.mean()
 
 
+def test_samples_average_points_over_each_texel(mods, views, tmp_path):
+    bake = mods["bake"]
+    vs = [views["photo"], views["photo2"]]
+    obj = bpy.data.objects["Building"]
+    one = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "1.png"), bake.BakeOptions(size=128))
+    four = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "4.png"), bake.BakeOptions(size=128, samples=4))
+    assert np.array_equal(one.covered, four.covered)        # visibility and weights are the texel centre's
+    # at 128² a texel spans several photo pixels: averaging over its footprint comes closer to the texture
+    truth = load_json(os.path.join(os.path.dirname(bpy.data.filepath), "truth.json"))
+    img = bpy.data.images.load(os.path.join(os.path.dirname(bpy.data.filepath), truth["texture"]))
+    img.scale(128, 128)
+    T = np.empty(128 * 128 * 4, np.float32)
+    img.pixels.foreach_get(T)
+    T = T.reshape(128, 128, 4)[..., :3]
+
+    def psnr(res):
+        B = bake.srgb_encode(res.linear.astype(np.float64))
+        return 10 * np.log10(1 / np.mean((B[res.covered] - T[res.covered]) ** 2))
+
+    print(f"\n[samples 128] PSNR 1 sample {psnr(one):.2f} dB, 4 samples {psnr(four):.2f} dB")
+    assert psnr(four) > psnr(one) + 0.3
+
+
 def _back_camera(view):
     """A camera like the view's, turned half-way round the building: it sees the other side."""
     cam = view.camera.copy()
