@@ -18,8 +18,9 @@ Sharper weights make sharper hand-overs, and two photos never agree texel for te
 a hand-over within a texel or two shows as a line even after leveling — and the weights themselves jump at a
 crease (the view angle changes) or where a photo's coverage ends (an occlusion edge: the better photo would
 dominate up to its last texel). ``smooth_weights`` therefore spreads every hand-over over a band of texture
-texels: each photo's weight is averaged over a box of ``2r + 1`` texels, then faded to (almost) 0 towards the
-edge of what the photo sees, over the same width, so another photo that sees on takes over before it. Inside a
+texels: each photo's weight is averaged over a box of about ``2r + 1`` texels (on blocks of r/4 texels,
+interpolated back), then faded to (almost) 0 towards the edge of what the photo sees, over the same width, so
+another photo that sees on takes over before it. Inside a
 region one photo dominates nothing changes; colours are never averaged across texels (only the weights), so
 the texture stays as sharp as the best photo. Every weight stays > 0 where its photo sees: the coverage is
 exactly the union of what the photos see.
@@ -55,27 +56,60 @@ def smooth_weights(weights: list, views: list, texel: np.ndarray, size: int, rad
     is the flat texel index of every geometry texel."""
     if radius <= 0:
         return weights
+    return [_smooth_one(w, texel[v.index], size, radius) for w, v in zip(weights, views)]
+
+
+def _smooth_one(w: np.ndarray, flat: np.ndarray, size: int, r: int) -> np.ndarray:
+    """One view's smoothed weights: box means on a grid of f x f texel blocks (f = r / 4: the weights only
+    change over r texels), interpolated bilinearly back to its texels."""
+    if not len(flat):
+        return w
+    f = max(1, r // 4)
+    g = -(-size // f)                                   # blocks per side
+    rows = flat // size
+    cols = flat - rows * size
+    block = (rows // f) * g + cols // f
+    maps = np.stack([np.bincount(block, weights=w, minlength=g * g),
+                     np.bincount(block, minlength=g * g).astype(np.float64)]).astype(np.float32) / np.float32(f * f)
+    rc = max(1, int(round(r / f)))
+    maps = _box(_box(maps.reshape(2, g, g), rc, 1), rc, 2).reshape(2, -1)
+    mean_w, seen = _bilinear(maps, rows, cols, f, g)
+    fade = np.clip(2.0 * seen - 1.0, 1e-6, 1.0)        # 0 at the edge of what it sees, 1 at r texels inside
+    return np.maximum(mean_w.astype(np.float64) * fade, 1e-12 * w)
+
+
+def _bilinear(maps: np.ndarray, rows: np.ndarray, cols: np.ndarray, f: int, g: int):
+    """Values of the block maps (C, g·g) at texels (rows, cols), interpolated between block centres."""
+    def axis(t):
+        x = np.clip((t + 0.5) / f - 0.5, 0.0, g - 1.0)
+        i = np.minimum(x.astype(np.int64), max(g - 2, 0))
+        return i, (x - i).astype(np.float32)
+
+    y0, ty = axis(rows)
+    x0, tx = axis(cols)
+    base = y0 * g + x0
+    dx, dy = (1 if g > 1 else 0), (g if g > 1 else 0)
     out = []
-    for w, v in zip(weights, views):
-        img = np.zeros(size * size, dtype=np.float32)
-        flat = texel[v.index]
-        img[flat] = w
-        img = _box(_box(img.reshape(size, size), radius, 0), radius, 1).ravel()[flat].astype(np.float64)
-        seen = np.zeros(size * size, dtype=np.float32)
-        seen[flat] = 1.0
-        frac = _box(_box(seen.reshape(size, size), radius, 0), radius, 1).ravel()[flat]
-        img *= np.clip(2.0 * frac - 1.0, 1e-6, 1.0)   # 0 at the edge of what it sees, 1 at r texels inside
-        out.append(np.maximum(img, 1e-12 * w))
+    for m in maps:
+        top = np.take(m, base)
+        top += (np.take(m, base + dx) - top) * tx
+        bottom = np.take(m, base + dy)
+        bottom += (np.take(m, base + dy + dx) - bottom) * tx
+        out.append(top + (bottom - top) * ty)
     return out
 
 
 def _box(a: np.ndarray, r: int, axis: int) -> np.ndarray:
-    """Mean over a window of 2r + 1 along ``axis`` (zeros beyond the border)."""
-    c = np.cumsum(np.pad(a, [(r + 1, r) if k == axis else (0, 0) for k in range(2)]), axis=axis, dtype=np.float64)
+    """Mean over a window of 2r + 1 along ``axis`` (zeros beyond the border), float32."""
+    c = np.cumsum(np.pad(a, [(r + 1, r) if k == axis else (0, 0) for k in range(a.ndim)]), axis=axis,
+                  dtype=np.float32)
     n = a.shape[axis]
-    hi = np.take(c, np.arange(2 * r + 1, 2 * r + 1 + n), axis=axis)
-    lo = np.take(c, np.arange(0, n), axis=axis)
-    return ((hi - lo) / (2 * r + 1)).astype(np.float32)
+    hi = [slice(None)] * a.ndim
+    lo = [slice(None)] * a.ndim
+    hi[axis], lo[axis] = slice(2 * r + 1, 2 * r + 1 + n), slice(0, n)
+    out = c[tuple(hi)] - c[tuple(lo)]
+    out *= np.float32(1.0 / (2 * r + 1))
+    return out
 
 
 def blend_views(n_texels: int, views: list, weights: list, factors=None) -> Blend:
