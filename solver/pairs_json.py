@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .types import Intrinsics, InvalidInputError, PairsFileError
+from .types import MAX_MAGNITUDE, Intrinsics, InvalidInputError, PairsFileError
 
 FORMAT = "linepose-pairs/1"
 
@@ -41,14 +41,20 @@ class PairsFile:
 
 
 def _num_array(value, shape, where: str) -> np.ndarray:
+    """``value`` as a float array of ``shape``: JSON numbers (not strings or booleans), finite, within range."""
     try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise PairsFileError(f"{where}: expected numbers of shape {shape}") from None
-    if a.shape != shape:
-        raise PairsFileError(f"{where}: expected shape {shape}, got {a.shape}")
+        raw = np.array(value)
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raw = np.array(None)
+    if raw.dtype.kind not in "iuf":      # strings, booleans, nulls, objects, integers beyond 64 bits
+        raise PairsFileError(f"{where}: expected numbers of shape {shape}")
+    if raw.shape != shape:
+        raise PairsFileError(f"{where}: expected shape {shape}, got {raw.shape}")
+    a = raw.astype(float)
     if not np.all(np.isfinite(a)):
         raise PairsFileError(f"{where}: NaN or infinite value")
+    if np.abs(a).max() > MAX_MAGNITUDE:
+        raise PairsFileError(f"{where}: values beyond ±{MAX_MAGNITUDE:g} are not supported")
     return a
 
 
@@ -58,52 +64,66 @@ def pairs_from_dict(d, source: str = "pairs file") -> PairsFile:
         raise PairsFileError(f"{source}: the top level must be a JSON object")
     if d.get("format") != FORMAT:
         raise PairsFileError(f"{source}: 'format' must be {FORMAT!r}, got {d.get('format')!r}")
-    img = d.get("image")
+    w, h, path = _image(d.get("image"), source)
+    K = _intrinsics(d.get("intrinsics"), w, h, source)
+    l2, l3 = _pairs(d.get("pairs"), (2, 2), (2, 3), "pairs", "pair", source)
+    points = d.get("points")
+    p2, p3 = _pairs([] if points is None else points, (2,), (3,), "points", "point", source)
+    return PairsFile(w, h, l2, l3, K, path, p2, p3)
+
+
+def _image(img, source: str) -> tuple[int, int, str | None]:
+    """(width, height, path) of the file's ``"image"`` object."""
     if not isinstance(img, dict):
         raise PairsFileError(f"{source}: missing 'image' object with width and height")
     try:
         w, h = img["width"], img["height"]
-        if isinstance(w, bool) or isinstance(h, bool) or int(w) != w or int(h) != h or w <= 0 or h <= 0:
+        if isinstance(w, bool) or isinstance(h, bool) or int(w) != w or int(h) != h or not (
+                0 < w <= MAX_MAGNITUDE and 0 < h <= MAX_MAGNITUDE):
             raise ValueError
         w, h = int(w), int(h)
-    except (KeyError, TypeError, ValueError):
-        raise PairsFileError(f"{source}: image width and height must be positive integers") from None
+    except (KeyError, TypeError, ValueError, OverflowError):
+        raise PairsFileError(f"{source}: image width and height must be positive integers "
+                             f"(at most {MAX_MAGNITUDE:g})") from None
     path = img.get("path")
     if path is not None and not isinstance(path, str):
         raise PairsFileError(f"{source}: image path must be a string")
-    K = None
-    if d.get("intrinsics") is not None:
-        k = d["intrinsics"]
-        if not isinstance(k, dict) or "fx" not in k:
-            raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
-        try:
-            vals = {key: (None if k.get(key) is None else float(k[key])) for key in ("fx", "fy", "cx", "cy")}
-            K = Intrinsics(width=w, height=h, **vals)
-        except (TypeError, ValueError, InvalidInputError) as exc:
-            raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
-    pairs = d.get("pairs")
-    if not isinstance(pairs, list):
-        raise PairsFileError(f"{source}: 'pairs' must be a list")
-    l2 = np.zeros((len(pairs), 2, 2))
-    l3 = np.zeros((len(pairs), 2, 3))
-    for i, p in enumerate(pairs):
+    return w, h, path
+
+
+def _intrinsics(k, w: int, h: int, source: str) -> Intrinsics | None:
+    """The file's ``"intrinsics"`` (None when absent)."""
+    if k is None:
+        return None
+    if not isinstance(k, dict) or "fx" not in k:
+        raise PairsFileError(f"{source}: 'intrinsics' must be an object with at least 'fx'")
+    try:
+        vals = {key: (None if k.get(key) is None else _number(k[key])) for key in ("fx", "fy", "cx", "cy")}
+        return Intrinsics(width=w, height=h, **vals)
+    except (TypeError, ValueError, OverflowError, InvalidInputError) as exc:
+        raise PairsFileError(f"{source}: bad intrinsics: {exc}") from None
+
+
+def _number(v) -> float:
+    """A JSON number (not a string or a boolean) as a float."""
+    if isinstance(v, (bool, str)):
+        raise TypeError(f"{v!r} is not a number")
+    return float(v)
+
+
+def _pairs(items, shape_2d: tuple, shape_3d: tuple, key: str, what: str, source: str
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``"image"`` and ``"world"`` arrays (N, *shape_2d), (N, *shape_3d) of the list under ``key``."""
+    if not isinstance(items, list):
+        raise PairsFileError(f"{source}: '{key}' must be a list")
+    a2 = np.zeros((len(items), *shape_2d))
+    a3 = np.zeros((len(items), *shape_3d))
+    for i, p in enumerate(items):
         if not isinstance(p, dict) or "image" not in p or "world" not in p:
-            raise PairsFileError(f"{source}: pair {i} must have 'image' and 'world'")
-        l2[i] = _num_array(p["image"], (2, 2), f"{source}: pair {i} 'image'")
-        l3[i] = _num_array(p["world"], (2, 3), f"{source}: pair {i} 'world'")
-    points = d.get("points", [])
-    if points is None:
-        points = []
-    if not isinstance(points, list):
-        raise PairsFileError(f"{source}: 'points' must be a list")
-    p2 = np.zeros((len(points), 2))
-    p3 = np.zeros((len(points), 3))
-    for i, p in enumerate(points):
-        if not isinstance(p, dict) or "image" not in p or "world" not in p:
-            raise PairsFileError(f"{source}: point {i} must have 'image' and 'world'")
-        p2[i] = _num_array(p["image"], (2,), f"{source}: point {i} 'image'")
-        p3[i] = _num_array(p["world"], (3,), f"{source}: point {i} 'world'")
-    return PairsFile(w, h, l2, l3, K, path, p2, p3)
+            raise PairsFileError(f"{source}: {what} {i} must have 'image' and 'world'")
+        a2[i] = _num_array(p["image"], shape_2d, f"{source}: {what} {i} 'image'")
+        a3[i] = _num_array(p["world"], shape_3d, f"{source}: {what} {i} 'world'")
+    return a2, a3
 
 
 def load_pairs(path) -> PairsFile:
@@ -118,6 +138,8 @@ def load_pairs(path) -> PairsFile:
         d = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{c} is not allowed")))
     except ValueError as exc:
         raise PairsFileError(f"{p.name}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise PairsFileError(f"{p.name}: not valid JSON (nested too deeply)") from None
     return pairs_from_dict(d, p.name)
 
 
