@@ -21,6 +21,10 @@ texture/sampling.py), at every texel instead of every shading point:
    ("Extend" margin), and the texture is saved as an 8-bit sRGB PNG through Blender's own colour conversion
    (so a pixel of an sRGB photo comes back with the value it had); the coverage mask is optional.
 
+These are the steps of :func:`bake_steps`, a job (``linepose_addon.jobs``) the UI runs with progress, one step
+per timer tick, each well under a second at 2048² (the photos' evaluation runs on worker threads, and goes on
+between the steps); Esc at any step leaves nothing behind. :func:`bake_photos` runs it to its end.
+
 Why not a Cycles bake of the projection material: at 2048² a Cycles bake costs seconds whatever it shades, and
 the projection shader of each photo adds as much again, so two photos took about four plain EMIT bakes. The
 NumPy evaluation touches each texel once per photo that sees it, and it hands the leveling every photo's colour
@@ -33,12 +37,13 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
 
+from .jobs import Progress, run_inline
 from .texture.colour import srgb_bytes, srgb_decode, srgb_encode
 from .texture.common import BakeError, ProjectionOptions
 from .texture.composite import blend_views, concat_blends, selection_weights, smooth_weights
@@ -56,6 +61,7 @@ __all__ = [
     "LevelOptions",
     "Leveling",
     "bake_photos",
+    "bake_steps",
     "ensure_uv_map",
     "save_linear_png",
     "smart_uv_project",
@@ -218,10 +224,6 @@ def _save_mask(covered: np.ndarray, mask_path: str | None) -> str | None:
     return mask_path
 
 
-def _no_progress(_fraction, _message) -> None:
-    return None
-
-
 def _mesh_triangles(obj, uv_map: str, depsgraph) -> tuple[np.ndarray, np.ndarray]:
     """(uv (T, 3, 2), world positions (T, 3, 3)) of the triangles of ``obj``'s evaluated mesh."""
     ev = obj.evaluated_get(depsgraph)
@@ -247,16 +249,79 @@ def _mesh_triangles(obj, uv_map: str, depsgraph) -> tuple[np.ndarray, np.ndarray
     return uv.reshape(-1, 2)[loops].reshape(n, 3, 2), co[verts].reshape(n, 3, 3)
 
 
+def _depsgraph():
+    """The current evaluated depsgraph (fetched again at every step: the scene may change between steps)."""
+    bpy.context.view_layer.update()
+    return bpy.context.evaluated_depsgraph_get()
+
+
+def _texels(obj, uv_map: str, opt: BakeOptions) -> tuple[TexelGeometry, np.ndarray | None]:
+    """The texel geometry of ``obj`` in ``uv_map`` and, for ``samples`` > 1, the footprint offsets."""
+    uv, world = _mesh_triangles(obj, uv_map, _depsgraph())
+    geom = texel_geometry(uv, world, int(opt.size))
+    return geom, footprint_points(geom, uv, world, int(opt.samples)) if opt.samples > 1 else None
+
+
+_POLL = 0.1  # s: the longest a step waits for the worker threads before the UI gets its turn
+
+
 def _parts(n: int) -> np.ndarray:
     """Bounds of the parts of n texels that worker threads take one each (one per CPU, at most 8)."""
     return np.linspace(0, n, max(1, min(os.cpu_count() or 1, 8)) + 1).astype(int)
 
 
-def _blend(geom: TexelGeometry, seen, leveling: Leveling, opts):
-    """The levelled blend of the photos at every texel (view selection: ``composite``), a part of the texels
-    per worker thread."""
+def _wait(futures, progress: Progress):
+    """Wait for ``futures`` (work on worker threads), yielding ``progress`` again every ``_POLL`` s meanwhile so
+    the UI gets its turn (the workers go on)."""
+    while wait(futures, timeout=_POLL).not_done:
+        yield progress
+
+
+def _view_steps(views, geom: TexelGeometry, opt: BakeOptions, offsets, span: tuple[float, float]):
+    """What every photo sees of the texels (``sampling.ViewTexels``), as steps: a Progress before each photo
+    (``span``: the fractions they spread over); returns the list.
+
+    The NumPy work runs on worker threads, one part of the texels each (NumPy releases the GIL in its loops),
+    while this thread reads the next photo and makes its depth map (bpy stays on this thread), and on between
+    the steps while the UI runs. Cancelled, the parts not started are dropped and the running ones waited for.
+    """
+    bounds = _parts(len(geom.index))
+    parts = [geom.part(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
+    pending = []
+    pool = ThreadPoolExecutor(max_workers=len(parts))
+    try:
+        for k, view in enumerate(views):
+            step = Progress(span[0] + (span[1] - span[0]) * k / len(views), f"photo {k + 1}/{len(views)} ({view.name})")
+            yield step
+            cam = view_camera(view, _depsgraph(), opts=opt.projection)
+            pixels = photo_pixels(view)
+            pixels.packed(), pixels.clip_map()  # (made once here, not by each thread)
+            pending.append([pool.submit(view_texels, part, cam, pixels, opt.projection,
+                                        None if offsets is None else offsets[:, :, lo:hi])
+                            for part, lo, hi in zip(parts, bounds[:-1], bounds[1:])])
+        yield from _wait([f for futures in pending for f in futures], step)  # (the last photo's step goes on)
+        return [concat_texels([f.result() for f in futures], list(bounds[:-1])) for futures in pending]
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
+    names = [v.name for v in views]
+    lo = opt.leveling
+    if not lo.enabled or len(views) < 2:
+        return unlevelled(names, "off" if not lo.enabled else "alone")
+    lo = dataclasses.replace(lo, grid=max(1, min(lo.grid, geom.size // 8)))  # blocks of at least 8 x 8 texels
+    return level_photos(names, seen, block_of(geom.rows, geom.cols, geom.size, lo.grid), lo)
+
+
+def _selection(geom: TexelGeometry, seen, opts: ProjectionOptions) -> list:
+    """Every photo's blending weight at the texels it sees (view selection and hand-over: ``composite``)."""
     weights = selection_weights(len(geom.index), seen, opts.sharpness)
-    weights = smooth_weights(weights, seen, geom.index, geom.size, int(round(opts.handover * geom.size)))
+    return smooth_weights(weights, seen, geom.index, geom.size, int(round(opts.handover * geom.size)))
+
+
+def _blend(geom: TexelGeometry, seen, weights, leveling: Leveling):
+    """The levelled blend of the photos at every texel, a part of the texels per worker thread."""
     bounds = _parts(len(geom.index))
 
     def part(lo, hi):
@@ -274,61 +339,19 @@ def _blend(geom: TexelGeometry, seen, leveling: Leveling, opts):
         return concat_blends(list(pool.map(part, bounds[:-1], bounds[1:])))
 
 
-def _view_texels(views, geom, opt: BakeOptions, offsets, progress) -> list:
-    """What every photo sees of the texels (``sampling.ViewTexels``). The NumPy work runs on worker threads,
-    one part of the texels each (NumPy releases the GIL in its loops), while this thread reads the next photo
-    and makes its depth map (bpy stays on this thread)."""
-    bpy.context.view_layer.update()
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    bounds = _parts(len(geom.index))
-    parts = [geom.part(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])]
-    pending = []
-    with ThreadPoolExecutor(max_workers=len(parts)) as pool:
-        for k, view in enumerate(views):
-            progress(0.05 + 0.6 * k / len(views), f"photo {view.name}")
-            cam = view_camera(view, depsgraph, opts=opt.projection)
-            pixels = photo_pixels(view)
-            pixels.packed(), pixels.clip_map()  # (made once here, not by each thread)
-            pending.append([pool.submit(view_texels, part, cam, pixels, opt.projection,
-                                        None if offsets is None else offsets[:, :, lo:hi])
-                            for part, lo, hi in zip(parts, bounds[:-1], bounds[1:])])
-        return [concat_texels([f.result() for f in futures], list(bounds[:-1])) for futures in pending]
+@dataclass
+class _Texture:
+    """The bake's texels as images, before they are written: scene-linear pixels (fill, margin) and masks."""
+
+    px: np.ndarray              # (size, size, 4) float32
+    covered: np.ndarray         # (size, size) bool
+    islands: np.ndarray         # (size, size) bool
+    dominant: np.ndarray        # (size, size) int16
 
 
-def _level(views, geom: TexelGeometry, seen, opt: BakeOptions) -> Leveling:
-    names = [v.name for v in views]
-    lo = opt.leveling
-    if not lo.enabled or len(views) < 2:
-        return unlevelled(names, "off" if not lo.enabled else "alone")
-    lo = dataclasses.replace(lo, grid=max(1, min(lo.grid, geom.size // 8)))  # blocks of at least 8 x 8 texels
-    return level_photos(names, seen, block_of(geom.rows, geom.cols, geom.size, lo.grid), lo)
-
-
-def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
-                progress=None) -> BakeResult:
-    """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
-
-    ``progress(fraction, message)`` is called along the way if given. BakeError / ProjectionError for bad
-    input, raised before anything is changed.
-    """
-    opt = options or BakeOptions()
-    t0 = time.perf_counter()
-    _check(obj, views, out_path, opt)
-    progress = progress or _no_progress
-    uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
-    size = int(opt.size)
-    bpy.context.view_layer.update()
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    progress(0.02, "texels")
-    uv, world = _mesh_triangles(obj, uv_map, depsgraph)
-    geom = texel_geometry(uv, world, size)
-    offsets = footprint_points(geom, uv, world, int(opt.samples)) if opt.samples > 1 else None
-    seen = _view_texels(views, geom, opt, offsets, progress)
-    progress(0.7, "leveling")
-    leveling = _level(views, geom, seen, opt)
-    blend = _blend(geom, seen, leveling, opt.projection)
-    progress(0.85, "writing images")
-
+def _texture(geom: TexelGeometry, blend, opt: BakeOptions) -> _Texture:
+    """The blended texels in the image, the fill colour elsewhere, the islands extended by the margin."""
+    size = geom.size
     fill = srgb_decode(np.asarray(opt.fill_color[:3], dtype=np.float64)).astype(np.float32)
     px = np.empty((size * size, 4), dtype=np.float32)
     px[:, :3] = fill
@@ -339,17 +362,62 @@ def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: Bake
     extend_margin(px, islands, opt.margin)
     covered = np.zeros(size * size, dtype=bool)
     covered[geom.index[blend.covered]] = True
-    covered = covered.reshape(size, size)
     dominant = np.full(size * size, -1, dtype=np.int16)
     dominant[geom.index] = blend.dominant
-    image = _save_texture(scene, px, out_path)
-    mask_path = _save_mask(covered, opt.mask_path)
-    n_isl = int(islands.sum())
-    progress(1.0, "done")
+    return _Texture(px=px, covered=covered.reshape(size, size), islands=islands,
+                    dominant=dominant.reshape(size, size))
+
+
+def bake_steps(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None):
+    """:func:`bake_photos` as a job (:mod:`linepose_addon.jobs`): a Progress before each step (texels, each
+    photo, leveling, view selection, blend, margin, writing); returns the BakeResult.
+
+    BakeError / ProjectionError for bad input, raised before anything is changed. Failing or cancelled
+    (JobCancelled) at any step, it puts everything back (also a UV map Smart UV Project made for it) and leaves
+    no file or image behind (nothing else is ever changed).
+    """
+    opt = options or BakeOptions()
+    t0 = time.perf_counter()
+    _check(obj, views, out_path, opt)
+    had_uv = set(obj.data.uv_layers.keys())
+    uv_map = ensure_uv_map(obj, opt.uv_map, smart_uv=opt.smart_uv)
+    try:
+        yield Progress(0.02, "texels")
+        geom, offsets = _texels(obj, uv_map, opt)
+        seen = yield from _view_steps(views, geom, opt, offsets, (0.1, 0.6))
+        yield Progress(0.6, "leveling")
+        leveling = _level(views, geom, seen, opt)
+        yield Progress(0.7, "view selection")
+        weights = _selection(geom, seen, opt.projection)
+        yield Progress(0.75, "blending")
+        blend = _blend(geom, seen, weights, leveling)
+        yield Progress(0.8, "margin")
+        tex = _texture(geom, blend, opt)
+        yield Progress(0.85, "writing images")
+        image = _save_texture(scene, tex.px, out_path)
+    except BaseException:
+        if uv_map not in had_uv and obj.data.uv_layers.get(uv_map) is not None:
+            obj.data.uv_layers.remove(obj.data.uv_layers[uv_map])
+        raise
+    mask_path = _save_mask(tex.covered, opt.mask_path)
+    n_isl = int(tex.islands.sum())
     return BakeResult(image=image, path=out_path, mask_path=mask_path,
-                      coverage=float(covered.sum()) / max(n_isl, 1), n_island_texels=n_isl, covered=covered,
-                      islands=islands, linear=px[..., :3], uv_map=uv_map, seconds=time.perf_counter() - t0,
-                      dominant=dominant.reshape(size, size), leveling=leveling)
+                      coverage=float(tex.covered.sum()) / max(n_isl, 1), n_island_texels=n_isl,
+                      covered=tex.covered, islands=tex.islands, linear=tex.px[..., :3], uv_map=uv_map,
+                      seconds=time.perf_counter() - t0, dominant=tex.dominant, leveling=leveling)
+
+
+def bake_photos(scene, obj, views: list[PhotoView], out_path: str, options: BakeOptions | None = None,
+                progress=None) -> BakeResult:
+    """Bake ``views`` into ``obj``'s UV layout, save the PNG at ``out_path``; see the module docstring.
+
+    ``progress(fraction, message)`` is called before each step and at the end ("done") if given. BakeError /
+    ProjectionError for bad input, raised before anything is changed. (:func:`bake_steps` is the same as a job.)
+    """
+    res = run_inline(bake_steps(scene, obj, views, out_path, options), progress)
+    if progress is not None:
+        progress(1.0, "done")
+    return res
 
 
 def textured_material(obj, image, uv_map: str, name: str | None = None) -> bpy.types.Material:
