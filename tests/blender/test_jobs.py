@@ -26,34 +26,18 @@ def mods(linepose):
 
 # --- the step protocol ------------------------------------------------------------------------------------
 
-class _Op:
-    """A stand-in for a Blender operator run by a BlenderJob."""
-
-    def __init__(self, fail=False):
-        self.calls, self.fail = [], fail
-
-    def __call__(self, **kw):
-        self.calls.append(kw)
-        if self.fail:
-            raise RuntimeError("Error: no way")
-
-
-def _job(mods, log, op):
+def _job(mods, log, fail=False):
     jobs = mods["jobs"]
-
-    class FakeJob(jobs.BlenderJob):
-        def op(self):
-            return op
 
     def steps():
         log.append("start")
         try:
             yield jobs.Progress(0.1, "first")
             log.append("first done")
-            try:
-                yield FakeJob("x.y", {"a": 1}, "X", "h_done", "h_cancel")
-            except RuntimeError as exc:
-                raise ValueError(f"wrapped: {exc}") from None
+            for _ in range(3):                   # waiting for worker threads: the same step again
+                yield jobs.Progress(0.5, "second")
+            if fail:
+                raise ValueError("no way")
             yield jobs.Progress(0.8, "last")
             return "result"
         finally:
@@ -61,17 +45,18 @@ def _job(mods, log, op):
     return steps()
 
 
-def test_run_inline_reports_progress_runs_blender_jobs_and_returns(mods):
-    log, seen, op = [], [], _Op()
-    res = mods["jobs"].run_inline(_job(mods, log, op), lambda f, m: seen.append((f, m)))
-    assert res == "result" and seen == [(0.1, "first"), (0.8, "last")] and op.calls == [{"a": 1}]
+def test_run_inline_reports_each_progress_once_and_returns(mods):
+    log, seen = [], []
+    res = mods["jobs"].run_inline(_job(mods, log), lambda f, m: seen.append((f, m)))
+    assert res == "result" and seen == [(0.1, "first"), (0.5, "second"), (0.8, "last")]
     assert log == ["start", "first done", "cleanup"]
+    assert mods["jobs"].run_inline(_job(mods, [])) == "result"
 
 
-def test_a_blender_job_error_is_thrown_into_the_job_which_cleans_up(mods):
+def test_a_step_error_comes_out_after_the_job_cleaned_up(mods):
     log = []
-    with pytest.raises(ValueError, match="wrapped: Error: no way"):
-        mods["jobs"].run_inline(_job(mods, log, _Op(fail=True)))
+    with pytest.raises(ValueError, match="no way"):
+        mods["jobs"].run_inline(_job(mods, log, fail=True))
     assert log == ["start", "first done", "cleanup"]
 
 
@@ -126,59 +111,83 @@ def _fingerprint(scene, obj, folder):
     }
 
 
-def _advance(mods, steps, n):
-    """Run ``n`` items of a job (its BlenderJobs blocking, as run_inline does); returns the items seen."""
-    jobs, seen = mods["jobs"], []
-    item = next(steps)
-    while len(seen) < n:
-        seen.append(item)
-        if isinstance(item, jobs.BlenderJob):
-            item.run_inline()
-        item = next(steps)
+def _advance(steps, n):
+    """Run a job to its ``n``-th distinct step (0: the first) and stop at that yield; returns the messages seen
+    (a Progress repeated while worker threads run counts once)."""
+    seen = [next(steps).message]
+    while len(seen) <= n:
+        msg = next(steps).message
+        if msg != seen[-1]:
+            seen.append(msg)
     return seen
+
+
+BAKE_STEPS = ["texels", "photo 1/2 (photo0)", "photo 2/2 (photo1)", "leveling", "view selection", "blending",
+              "margin", "writing images"]
 
 
 def test_bake_as_steps_gives_the_plain_bake_and_says_each_step(mods, scene, tmp_path):
     obj, views = _scene(mods, scene)
-    bake, jobs = mods["bake"], mods["jobs"]
+    bake = mods["bake"]
     opt = bake.BakeOptions(size=32, margin=2)
     seen = []
     res = bake.bake_photos(scene, obj, views, str(tmp_path / "a.png"), opt, progress=lambda f, m: seen.append((f, m)))
-    msgs = [m for _f, m in seen]
-    assert msgs == ["depth map 1/2 (photo0)", "depth map 2/2 (photo1)", "baking", "writing images", "done"]
+    assert [m for _f, m in seen] == BAKE_STEPS + ["done"]
     assert [f for f, _m in seen] == sorted(f for f, _m in seen)            # the fractions only grow
-    items = []
     steps = bake.bake_steps(scene, obj, views, str(tmp_path / "b.png"), opt)
+    items = []
     try:
-        item = next(steps)
         while True:
-            items.append(item)
-            if isinstance(item, jobs.BlenderJob):
-                assert item.operator == "object.bake" and item.job_type == 'OBJECT_BAKE'
-                assert (item.done_handler, item.cancel_handler) == ("object_bake_complete", "object_bake_cancel")
-                assert hasattr(bpy.app.handlers, item.done_handler) and hasattr(bpy.app.handlers, item.cancel_handler)
-                item.run_inline()
-            item = next(steps)
+            items.append(next(steps))
     except StopIteration as stop:
         res2 = stop.value
-    assert sum(isinstance(i, jobs.BlenderJob) for i in items) == 1
+    assert all(isinstance(i, mods["jobs"].Progress) for i in items)
     assert res2.coverage == pytest.approx(res.coverage) and np.array_equal(res2.covered, res.covered)
-    assert res.coverage > 0.5
+    assert np.array_equal(res2.linear, res.linear) and res.coverage > 0.5
+    assert [p.gain for p in res2.leveling.photos] == [p.gain for p in res.leveling.photos]
 
 
-@pytest.mark.parametrize("at", range(5))
+@pytest.mark.parametrize("at", range(len(BAKE_STEPS)))
 def test_a_cancelled_bake_leaves_nothing_behind(mods, scene, tmp_path, at):
-    """Esc at any step (before each depth map, before Cycles, during Cycles, before writing): everything as it
-    was — no file, no image, material or node group, the render settings, selection and UV maps."""
+    """Esc at any step (before the texels, each photo, leveling, view selection, blend, margin, writing):
+    everything as it was — no file, no image, material or node group, the render settings, selection and UV
+    maps (Smart UV Project's is removed again)."""
     obj, views = _scene(mods, scene)
     bake, jobs = mods["bake"], mods["jobs"]
     obj.data.uv_layers.remove(obj.data.uv_layers["UVMap"])     # Smart UV Project makes one for the bake
     before = _fingerprint(scene, obj, str(tmp_path))
     steps = bake.bake_steps(scene, obj, views, str(tmp_path / "t.png"), bake.BakeOptions(size=32, smart_uv=True))
-    n = len(_advance(mods, steps, at))
+    assert _advance(steps, at) == BAKE_STEPS[:at + 1]
     with pytest.raises(jobs.JobCancelled):
         steps.throw(jobs.JobCancelled())
-    assert n == at and _fingerprint(scene, obj, str(tmp_path)) == before
+    assert _fingerprint(scene, obj, str(tmp_path)) == before
+
+
+def test_a_bake_cancelled_while_the_photos_are_evaluated_stops_its_threads(mods, scene, tmp_path, monkeypatch):
+    """The photos are evaluated on worker threads, and the job yields its step again while it waits for them:
+    Esc then drops the parts not started, waits for the running ones and leaves nothing behind."""
+    import threading
+    import time
+
+    obj, views = _scene(mods, scene)
+    bake, jobs = mods["bake"], mods["jobs"]
+    started = []
+
+    def slow(*args, **kw):
+        started.append(1)
+        time.sleep(0.5)
+        return evaluate(*args, **kw)
+    evaluate = bake.view_texels
+    monkeypatch.setattr(bake, "view_texels", slow)
+    before = _fingerprint(scene, obj, str(tmp_path))
+    n_threads = threading.active_count()
+    steps = bake.bake_steps(scene, obj, views, str(tmp_path / "t.png"), bake.BakeOptions(size=32))
+    items = [next(steps) for _ in range(4)]                 # texels, photo 1/2, photo 2/2, photo 2/2 again
+    assert [i.message for i in items] == BAKE_STEPS[:3] + [BAKE_STEPS[2]] and items[3] == items[2]
+    with pytest.raises(jobs.JobCancelled):
+        steps.throw(jobs.JobCancelled())
+    assert len(started) == len(bake._parts(1000)) - 1           # photo 1's parts ran, photo 2's were dropped
+    assert threading.active_count() == n_threads and _fingerprint(scene, obj, str(tmp_path)) == before
 
 
 @pytest.mark.parametrize("at", range(3))
@@ -188,7 +197,7 @@ def test_a_cancelled_projection_leaves_nothing_behind(mods, scene, tmp_path, at)
     before = _fingerprint(scene, obj, str(tmp_path))
     steps = proj.project_steps(scene, obj, views)
     if at < 2:
-        _advance(mods, steps, at)
+        _advance(steps, at)
         with pytest.raises(jobs.JobCancelled):
             steps.throw(jobs.JobCancelled())
         assert _fingerprint(scene, obj, str(tmp_path)) == before

@@ -84,7 +84,7 @@ def test_review_buttons_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     b = st["bake"]
     assert b["exists"] and b["size"] == [512, 512], b
     assert 0.25 < b["textured_fraction"] < 0.6 and b["std"] > 0.05, b      # the facade: 42.7 % covered
-    # ... and the Image Editor still shows the photo (Cycles shows the bake target there; LinePose puts it back)
+    # ... and the Image Editor still shows the photo (the bake changes no editor)
     assert st["image_editor_before_bake"] == st["image_editor_after_bake"] == "photo.jpg"
     assert st["image_editor_after_export"] == "photo.jpg"
     w, h, bpp, rows = _png_rgb(os.path.join(out_dir, "baked_512.png"))
