@@ -248,10 +248,17 @@ def _image_from_array(name, rgb, colorspace="sRGB"):
 # materials
 
 
+def _use_nodes(idblock):
+    """Give a material or world its node tree (``use_nodes`` is deprecated from Blender 5.0, where it always has
+    one; the demo runs on 4.2 too)."""
+    if bpy.app.version < (5, 0, 0):
+        idblock.use_nodes = True
+
+
 def emission_material(name, build):
     """A material emitting (strength 1) the colour that ``build(node_tree, color_socket)`` wires in."""
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    _use_nodes(mat)
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -264,7 +271,7 @@ def emission_material(name, build):
 
 def _plain_material(name, rgb):
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    _use_nodes(mat)
     bsdf = mat.node_tree.nodes.get("Principled BSDF")
     if bsdf is not None:
         bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
@@ -399,7 +406,7 @@ def texel_positions(scene, obj, size, uv_map="UVMap"):
     img = bpy.data.images.new("truth positions", size, size, alpha=True, float_buffer=True)
     img.colorspace_settings.is_data = True
     mat = bpy.data.materials.new("truth positions")
-    mat.use_nodes = True
+    _use_nodes(mat)
     bake_into(scene, obj, mat, img, "POSITION", 0, uv_map)
     px = np.empty(size * size * 4, np.float32)
     img.pixels.foreach_get(px)
@@ -486,7 +493,7 @@ def main(argv):
     scene.unit_settings.system = "METRIC"
     world = bpy.data.worlds.new("World")
     scene.world = world
-    world.use_nodes = True
+    _use_nodes(world)
     bg = world.node_tree.nodes.get("Background")
     bg.inputs["Color"].default_value = (0.55, 0.70, 0.90, 1.0)
     bg.inputs["Strength"].default_value = 1.0

@@ -111,7 +111,8 @@ MARKER_RADIUS_PX = 2.5
 
 def _emission_material():
     mat = bpy.data.materials.new("marker")
-    mat.use_nodes = True
+    if bpy.app.version < (5, 0, 0):
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     em = nt.nodes.new("ShaderNodeEmission")
