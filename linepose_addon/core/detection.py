@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..detect.segments import Detections, DetectOptions, detect_segments
+from ..detect.segments import Detections, DetectOptions, detect_steps
+from ..jobs import Progress, run_inline
 from ..properties import LinePoseError, image_size
 from ..snapping import image_array
 from ..texture.colour import srgb_decode
@@ -81,21 +82,37 @@ def stored_detections(photo) -> Detections:
                       (h, w))
 
 
-def detect_lines(photo, *, region=None, options: DetectOptions | None = None, store: bool = True) -> Detections:
-    """The straight edge segments of the photo (or of ``region`` (x0, y0, x1, y1) px), strongest first.
-
-    With ``store`` they replace ``photo.detections`` (the overlay and Suggest Pairs read them there). Returns the
-    full record, edge points included. PhotoError (nothing changed) when the photo has no readable image,
-    LinePoseError for a region outside it.
-    """
+def detect_lines_steps(photo, *, region=None, options: DetectOptions | None = None, store: bool = True):
+    """:func:`detect_lines` as a job (``jobs``): reading the photo, each band of it, grouping the edge points;
+    the detections are stored only at the end, so a cancelled job leaves the photo as it was."""
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
     w, h = image_size(photo)
     reg = _check_region(region, w, h)
-    D = detect_segments(photo_pixels(photo), options, region=reg)
+    yield Progress(0.0, "Reading the photo")
+    pixels = photo_pixels(photo)
+    steps = detect_steps(pixels, options, region=reg)
+    while True:
+        try:
+            fraction = next(steps)
+        except StopIteration as stop:
+            D = stop.value
+            break
+        yield Progress(0.05 + 0.95 * fraction, "Grouping edges" if fraction >= 0.9 else "Finding edges")
     if store:
         store_detections(photo, D)
     return D
+
+
+def detect_lines(photo, *, region=None, options: DetectOptions | None = None, store: bool = True,
+                 progress=None) -> Detections:
+    """The straight edge segments of the photo (or of ``region`` (x0, y0, x1, y1) px), strongest first.
+
+    With ``store`` they replace ``photo.detections`` (the overlay and Suggest Pairs read them there). Returns the
+    full record, edge points included. ``progress(fraction, message)`` is told each step. PhotoError (nothing
+    changed) when the photo has no readable image, LinePoseError for a region outside it.
+    """
+    return run_inline(detect_lines_steps(photo, region=region, options=options, store=store), progress)
 
 
 def _segments(photo) -> tuple[np.ndarray, np.ndarray]:

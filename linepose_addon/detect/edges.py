@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ("EdgePoints", "edge_points", "gaussian_blur", "gradient_threshold", "gray_or_colour")
+__all__ = ("EdgePoints", "band_regions", "edge_points", "gaussian_blur", "gradient_threshold", "gray_or_colour")
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,20 @@ class EdgePoints:
     def take(self, keep: np.ndarray) -> EdgePoints:
         """The points selected by ``keep`` (bool mask or indices)."""
         return EdgePoints(self.xy[keep], self.normal[keep], self.strength[keep], self.pixel[keep], self.shape)
+
+    @staticmethod
+    def concat(parts, shape) -> EdgePoints:
+        """The points of ``parts`` (EdgePoints of disjoint regions of one image of ``shape`` (H, W)) as one set,
+        in the order :func:`edge_points` gives for the whole image (row-major by pixel)."""
+        parts = list(parts)
+        if not parts:
+            return EdgePoints(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2), dtype=np.int64),
+                              tuple(shape))
+        pixel = np.concatenate([p.pixel for p in parts])
+        order = np.lexsort((pixel[:, 1], pixel[:, 0]))
+        return EdgePoints(np.concatenate([p.xy for p in parts])[order],
+                          np.concatenate([p.normal for p in parts])[order],
+                          np.concatenate([p.strength for p in parts])[order], pixel[order], tuple(shape))
 
 
 def gray_or_colour(image) -> np.ndarray:
@@ -136,6 +150,18 @@ def _structure(img: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray, n
 def gradient_threshold(min_contrast: float, sigma: float) -> float:
     """The gradient peak of an ideal step of height ``min_contrast`` blurred by σ: ``c / (√(2π) σ)``."""
     return float(min_contrast) / (np.sqrt(2.0 * np.pi) * max(float(sigma), 0.5))
+
+
+def band_regions(shape, region=None, band_pixels: int = 1_000_000) -> list[tuple[int, int, int, int]]:
+    """Horizontal bands (x0, y0, x1, y1) covering ``region`` (or the whole image of ``shape`` (H, W)), each of
+    about ``band_pixels`` pixels: :func:`edge_points` of each band, joined with :meth:`EdgePoints.concat`, are
+    the edge points of the whole (each band's filters see a margin beyond it)."""
+    H, W = shape[:2]
+    x0, y0, x1, y1 = (0, 0, W, H) if region is None else (
+        int(np.floor(region[0])), int(np.floor(region[1])), int(np.ceil(region[2])), int(np.ceil(region[3])))
+    x0, y0, x1, y1 = max(0, min(x0, x1)), max(0, min(y0, y1)), min(W, max(x0, x1)), min(H, max(y0, y1))
+    rows = max(32, int(band_pixels) // max(x1 - x0, 1))
+    return [(x0, y, x1, min(y + rows, y1)) for y in range(y0, y1, rows)] or [(x0, y0, x1, y1)]
 
 
 def edge_points(image, *, sigma: float = 1.0, min_contrast: float = 0.03, region=None) -> EdgePoints:

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .components import components
-from .edges import EdgePoints, edge_points
+from .edges import EdgePoints, band_regions, edge_points, gray_or_colour
 
-__all__ = ("DetectOptions", "Detections", "detect_segments", "group_edge_points", "line_samples")
+__all__ = ("DetectOptions", "Detections", "detect_segments", "detect_steps", "group_edge_points", "line_samples")
 
 
 @dataclass(frozen=True)
@@ -381,17 +381,35 @@ def group_edge_points(ep: EdgePoints, opts: DetectOptions | None = None) -> Dete
     return _record(ep, labels, opts)
 
 
-def detect_segments(image, opts: DetectOptions | None = None, *, region=None) -> Detections:
-    """Straight edge segments of ``image`` ((H, W) or (H, W, C), row 0 = top), strongest first; ``region``
-    (x0, y0, x1, y1) px limits the search to a rectangle."""
+def detect_steps(image, opts: DetectOptions | None = None, *, region=None, band_pixels: int = 1_000_000):
+    """:func:`detect_segments` in steps: a generator that yields the fraction done (0..1) before each band of
+    about ``band_pixels`` pixels is searched for edge points and before they are grouped, and returns the
+    Detections (the same as in one step: each band's filters see a margin beyond it)."""
     import time
 
     t0 = time.perf_counter()
     opts = opts or DetectOptions()
-    ep = edge_points(image, sigma=opts.sigma, min_contrast=opts.min_contrast, region=region)
-    det = group_edge_points(ep, opts)
+    img = gray_or_colour(image)
+    bands = band_regions(img.shape, region, band_pixels)
+    parts = []
+    for i, band in enumerate(bands):
+        yield 0.9 * i / len(bands)
+        parts.append(edge_points(img, sigma=opts.sigma, min_contrast=opts.min_contrast, region=band))
+    yield 0.9
+    det = group_edge_points(EdgePoints.concat(parts, img.shape[:2]), opts)
     return Detections(det.p1, det.p2, det.strength, det.contrast, det.length, det.rms_px, det.points, det.offsets,
                       det.shape, time.perf_counter() - t0)
+
+
+def detect_segments(image, opts: DetectOptions | None = None, *, region=None) -> Detections:
+    """Straight edge segments of ``image`` ((H, W) or (H, W, C), row 0 = top), strongest first; ``region``
+    (x0, y0, x1, y1) px limits the search to a rectangle."""
+    steps = detect_steps(image, opts, region=region)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value
 
 
 def line_samples(points: np.ndarray, max_samples: int = 16, spacing_px: float = 12.0) -> np.ndarray:

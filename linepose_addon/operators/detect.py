@@ -5,14 +5,16 @@ Every operator is one undo step; bad input is a report in the status bar and cha
 functions check first).
 """
 
+import itertools
+
 import bpy
 from bpy.props import BoolProperty, FloatVectorProperty, IntProperty
 
 from .. import headless
-from ..core.detection import options_from_settings
+from ..core.detection import detect_lines_steps, options_from_settings, store_detections
 from ..core.suggestion import model_objects
 from ..properties import LinePoseError, new_uid
-from . import USER_ERRORS, poll_photo, report_error
+from . import USER_ERRORS, poll_photo, progress, report_error
 
 
 def _redraw(context) -> None:
@@ -63,23 +65,59 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
     def poll(cls, context):
         return poll_photo(cls, context) is not None
 
+    def invoke(self, context, _event):
+        """From the UI: the detection runs as a job (band after band, with progress; Esc cancels and leaves the
+        photo's detections as they were)."""
+        if context.window is None:
+            return self.execute(context)
+        if progress.running():
+            self.report({'WARNING'}, "A LinePose job is running: wait for it, or press Esc to cancel it")
+            return {'CANCELLED'}
+        photo = headless.active_photo(context)
+        try:
+            steps = detect_lines_steps(photo, region=self._region(context, photo), store=False,
+                                       options=options_from_settings(context.scene.linepose.detect))
+            first = next(steps)                  # the checks run here: bad input is reported, nothing started
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
+        name, done = photo.name, LINEPOSE_OT_detect_lines._store  # (the operator is gone when the job ends)
+        progress.start("Detect Lines", itertools.chain([first], steps), lambda D: done(name, D))
+        return {'FINISHED'}
+
+    @staticmethod
+    def _store(name, D):
+        """The job's end: the detections go to the photo (looked up again by name: the photo list may have
+        changed meanwhile)."""
+        photo = bpy.context.scene.linepose.photos.get(name)
+        if photo is None:
+            return {'WARNING'}, f"Detect Lines: the photo '{name}' is gone, its detections were dropped"
+        store_detections(photo, D)
+        return LINEPOSE_OT_detect_lines._done(bpy.context, D)
+
     def execute(self, context):
         photo = headless.active_photo(context)
-        region = tuple(self.region) if any(self.region) else None
-        if self.in_view:
-            region = _view_region(context, photo)
         wm = context.window_manager
-        wm.progress_begin(0, 1)
+        wm.progress_begin(0, 100)
         try:
-            D = headless.detect_lines(photo, region=region, options=options_from_settings(
-                context.scene.linepose.detect))
+            D = headless.detect_lines(photo, region=self._region(context, photo),
+                                      options=options_from_settings(context.scene.linepose.detect),
+                                      progress=lambda f, _m: wm.progress_update(int(100 * f)))
         except USER_ERRORS as exc:
             return report_error(self, exc)
         finally:
             wm.progress_end()
-        self.report({'INFO'}, f"Detected {len(D)} straight edges in {D.seconds:.2f} s")
-        _redraw(context)
+        self.report(*self._done(context, D))
         return {'FINISHED'}
+
+    def _region(self, context, photo):
+        if self.in_view:
+            return _view_region(context, photo)
+        return tuple(self.region) if any(self.region) else None
+
+    @staticmethod
+    def _done(context, D):
+        _redraw(context)
+        return {'INFO'}, f"Detected {len(D)} straight edges in {D.seconds:.2f} s"
 
 
 class LINEPOSE_OT_clear_detections(bpy.types.Operator):

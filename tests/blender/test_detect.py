@@ -86,6 +86,29 @@ def test_detector_speed_figure(det):
     assert len(D) > 50
 
 
+def _run(steps):
+    fractions = []
+    while True:
+        try:
+            fractions.append(next(steps))
+        except StopIteration as stop:
+            return stop.value, fractions
+
+
+@pytest.mark.parametrize("region", [None, (37.5, 21.2, 411.0, 300.7)])
+def test_detection_in_bands_is_the_detection_in_one(det, region):
+    """Detect Lines runs band after band (a job step each, and a fraction of the memory); the bands' edge points
+    joined are those of the whole image, so the detections are identical."""
+    img, _ = detect_synthetic.scene(2, w=640, h=480, n_polys=20, ss=2, clutter=0.2, noise=0.01)
+    seg = det["segments"]
+    whole, one = _run(seg.detect_steps(img, region=region, band_pixels=10**9))
+    banded, many = _run(seg.detect_steps(img, region=region, band_pixels=5000))   # bands of 32 rows
+    assert len(one) == 2 and len(many) > 8 and many == sorted(many) and many[-1] < 1.0
+    assert len(whole) > 20 and len(banded) == len(whole)
+    for name in ("p1", "p2", "strength", "contrast", "points", "offsets"):
+        assert np.array_equal(getattr(banded, name), getattr(whole, name)), name
+
+
 def test_detections_record(det):
     img, _ = detect_synthetic.scene(1)
     D = det["segments"].detect_segments(img)

@@ -140,3 +140,30 @@ def test_bad_input_changes_nothing(hl, sample):
     with pytest.raises(RuntimeError, match="cannot be read"):         # the operator's report (an error)
         bpy.ops.linepose.detect_lines()
     assert len(photo.detections) == 0
+
+
+def test_detect_lines_as_a_job_says_its_steps_and_a_cancel_changes_nothing(hl, sample, linepose):
+    """From the UI, Detect Lines is a job (reading the photo, its bands, grouping; Esc cancels): run to the end
+    it gives the plain call's detections; cancelled at any step, the photo keeps the detections it had."""
+    import importlib
+
+    det = importlib.import_module(linepose.__name__ + ".linepose_addon.core.detection")
+    jobs = importlib.import_module(linepose.__name__ + ".linepose_addon.jobs")
+    _scene, photo = _photo_with_pairs(hl, sample)
+    seen = []
+    plain = hl.detect_lines(photo, region=(0, 0, 900, 700), progress=lambda f, m: seen.append((f, m)))
+    messages = [m for _f, m in seen]
+    assert messages[0] == "Reading the photo" and messages[-1] == "Grouping edges" and "Finding edges" in messages
+    assert [f for f, _m in seen] == sorted(f for f, _m in seen)
+    kept = [tuple(d.p1) for d in photo.detections]
+    assert len(kept) == len(plain) > 50
+    for at in range(3):
+        steps = det.detect_lines_steps(photo)
+        for _ in range(at + 1):
+            next(steps)
+        with pytest.raises(jobs.JobCancelled):
+            steps.throw(jobs.JobCancelled())
+        assert [tuple(d.p1) for d in photo.detections] == kept
+    whole = jobs.run_inline(det.detect_lines_steps(photo, store=False))
+    assert [tuple(d.p1) for d in photo.detections] == kept          # store=False leaves them
+    assert np.array_equal(whole.p1, hl.detect_lines(photo).p1)

@@ -134,7 +134,15 @@ def step_solve():
 
 
 def step_detect():
-    op("detect_lines")
+    """Detect Lines as the sidebar button starts it: a job (band after band, the status bar shows its progress)."""
+    with guilib.override(img_area()):
+        log(f"detect_lines {bpy.ops.linepose.detect_lines('INVOKE_DEFAULT')}")
+    RESULT["detections_at_start"] = len(photo().detections)
+
+
+def step_detect_done():
+    progress = __import__(ADDON + ".linepose_addon.operators.progress", fromlist=["running"])
+    RESULT["detect_job_running"] = progress.running()
     RESULT["detections"] = len(photo().detections)
     RESULT["detect_seconds"] = photo().detect_seconds
 
@@ -230,7 +238,8 @@ def finish():
 STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5), (step_sidebar_tab, 1.5)]
 for _k in range(len(HAND)):
     STEPS.append((drag(_k), 1.6))
-STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 1.5), (later_shot("detected"), 0.5),
+STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 4.0), (step_detect_done, 0.5),
+          (later_shot("detected"), 0.5),
           (step_suggest, 1.0), (step_scroll_sidebar, 1.5), (later_shot("suggested"), 0.5), (step_reject, 0.5),
           (step_accept, 0.5),
           (step_solve_after, 1.5), (later_shot("accepted_solved"), 0.5), (step_undo, 1.0), (step_redo, 1.0),

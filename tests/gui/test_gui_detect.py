@@ -23,6 +23,8 @@ def test_detect_and_suggest_in_real_window(gui_inputs):  # noqa: F811 (the impor
     assert not r["errors"], r["errors"]
     assert r["n_before"] == [0, 1, 2, 3]                      # 4 lines drawn by real drags
     assert r["solves"][0]["pairs"] == 4
+    # Detect Lines ran as a job: nothing at the click, the detections once the job ended
+    assert r["detections_at_start"] == 0 and not r["detect_job_running"]
     assert r["detections"] > 300 and r["suggestions"] >= 30
     assert r["after_reject"] == r["suggestions"] - 1
     assert r["pairs_after_accept"] == 4 + r["after_reject"]

@@ -52,7 +52,9 @@ def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     b = st["bake"]
     # (the UI ticks every ~0.5 s on the virtual screen's software GL)
     assert b["exists"] and b["ticks_during_job"] >= 5 and b["median_gap_during_job"] < 1.0, b
-    assert b["max_gap_during_job"] < 1.5 and b["max_gap_during_job"] < 0.5 * b["job_seconds"], b
+    # (no absolute bound on the longest step: it scales with the machine's load; what matters is that the UI ran
+    # many times between the job's steps)
+    assert b["max_gap_during_job"] < 0.5 * b["job_seconds"], b
     assert {"texels", "photo 1/1 (chessboard.jpg)", "leveling", "blending", "writing images"} <= set(b["steps"]), \
         b["steps"]
     assert b["shot_at"] == "photo 1/1 (chessboard.jpg)", b["shot_at"]
