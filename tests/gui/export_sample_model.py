@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Export the sample model (examples/sample/building.blend) as OBJ, world transforms applied, for the GUI test.
 
-The sample .blend is written by the bpy 5.x wheel, which Blender 4.3 (blender-gui) cannot read; OBJ can be.
+The workflow test starts from Blender's default file and imports the model as a user brings one from another
+program (File > Import > Wavefront OBJ), so it exercises the add-on on a mesh it did not make.
 
     python tests/gui/export_sample_model.py OUT.obj
 """
