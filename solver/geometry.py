@@ -132,7 +132,21 @@ def camera_center(R: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def project_points(R: np.ndarray, t: np.ndarray, K: Intrinsics, X: np.ndarray) -> np.ndarray:
-    """Project world points (M, 3) to pixels (M, 2). Points behind the camera still get a (meaningless) value."""
+    """Project world points (M, 3) to the photo's pixels (M, 2), through K's lens distortion (see
+    :mod:`solver.distortion`). Points behind the camera still get a (meaningless) value."""
+    if not K.has_distortion:
+        return project_points_pinhole(R, t, K, X)
+    X = np.asarray(X, dtype=float).reshape(-1, 3)
+    Xc = X @ R.T + t
+    xn = Xc[:, :2] / Xc[:, 2:]
+    s = xn[:, 0] ** 2 + xn[:, 1] ** 2
+    k1, k2, k3 = K.distortion
+    xd = xn * (1.0 + s * (k1 + s * (k2 + s * k3)))[:, None]
+    return np.stack([K.fx * xd[:, 0] + K.cx, K.fy * xd[:, 1] + K.cy], axis=1)
+
+
+def project_points_pinhole(R: np.ndarray, t: np.ndarray, K: Intrinsics, X: np.ndarray) -> np.ndarray:
+    """Project world points (M, 3) to pinhole (undistorted) pixels (M, 2), ignoring K's distortion."""
     X = np.asarray(X, dtype=float).reshape(-1, 3)
     Xc = X @ R.T + t
     z = Xc[:, 2]

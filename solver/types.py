@@ -5,7 +5,9 @@ Conventions (the same everywhere in solver/):
 - Pixels: origin at the top-left corner of the image, x right, y down; the centre of the top-left pixel is
   (0.5, 0.5); the ideal principal point is (width / 2, height / 2).
 - Pose: world→camera ``x_c = R @ X + t``; camera axes x right, y down, z forward; centre ``C = -R.T @ t``.
-- Projection: ``u = fx * x_c[0] / x_c[2] + cx``, ``v = fy * x_c[1] / x_c[2] + cy``.
+- Projection: ``u = fx * x_n · L + cx``, ``v = fy * y_n · L + cy`` with ``(x_n, y_n) = x_c[:2] / x_c[2]`` and
+  the radial factor ``L = 1 + k1 r² + k2 r⁴ + k3 r⁶``, ``r² = x_n² + y_n²`` (Blender's POLYNOMIAL distortion,
+  :mod:`solver.distortion`; L = 1 for a pinhole camera). The photo's pixels are the distorted ones.
 """
 
 from __future__ import annotations
@@ -44,11 +46,17 @@ class PairsFileError(InvalidInputError):
     """A ``linepose-pairs/1`` file that cannot be read or is malformed."""
 
 
+#: the coefficients of a pinhole camera
+NO_DISTORTION = (0.0, 0.0, 0.0)
+
+
 @dataclass(frozen=True)
 class Intrinsics:
-    """Pinhole intrinsics in pixels (no skew, no distortion).
+    """Intrinsics in pixels (no skew) and the lens' radial distortion (k1, k2, k3), see :mod:`solver.distortion`.
 
     ``fy`` defaults to ``fx``; ``cx``, ``cy`` default to the image centre (width / 2, height / 2).
+    ``distortion`` (1 to 3 real numbers, stored as a tuple of 3 floats, missing ones 0) must keep the mapping
+    monotonic out to the frame's farthest corner, else InvalidInputError names the radius where it folds.
     """
 
     width: int
@@ -57,6 +65,7 @@ class Intrinsics:
     fy: float | None = None
     cx: float | None = None
     cy: float | None = None
+    distortion: tuple[float, float, float] = NO_DISTORTION
 
     def __post_init__(self) -> None:
         try:
@@ -80,6 +89,32 @@ class Intrinsics:
         object.__setattr__(self, "fy", fy)
         object.__setattr__(self, "cx", cx)
         object.__setattr__(self, "cy", cy)
+        if self.distortion is not NO_DISTORTION:     # (the default: a pinhole camera, nothing to check)
+            self._set_distortion()
+
+    def _set_distortion(self) -> None:
+        """Validate and store ``distortion`` as 3 floats (InvalidInputError when malformed or folding)."""
+        d = self.distortion
+        try:
+            if isinstance(d, (str, bytes, dict)) or not 1 <= len(d) <= 3 or \
+                    any(isinstance(v, (bool, np.bool_, str, bytes)) or np.iscomplexobj(v) for v in d):
+                raise TypeError
+            k = tuple(float(v) for v in d) + (0.0,) * (3 - len(d))
+        except (TypeError, ValueError, OverflowError):
+            raise InvalidInputError(f"distortion must be 1 to 3 real numbers (k1, k2, k3), got {d!r:.80}") from None
+        if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in k):
+            raise InvalidInputError(f"distortion coefficients must be finite (within ±{MAX_MAGNITUDE:g}), got {k}")
+        if k == NO_DISTORTION:
+            object.__setattr__(self, "distortion", NO_DISTORTION)
+            return
+        object.__setattr__(self, "distortion", k)
+        from .distortion import check_distortion
+        check_distortion(self)
+
+    @property
+    def has_distortion(self) -> bool:
+        """Whether the lens distorts (some coefficient is nonzero)."""
+        return self.distortion != NO_DISTORTION
 
     @property
     def K(self) -> np.ndarray:
@@ -91,9 +126,23 @@ class Intrinsics:
         aspect = self.fy / self.fx
         return replace(self, fx=float(f), fy=float(f) * aspect)
 
+    def with_distortion(self, k) -> Intrinsics:
+        """A copy with the distortion coefficients k = (k1[, k2[, k3]]) (validated as in the constructor)."""
+        return replace(self, distortion=k)
+
+    @property
+    def pinhole(self) -> Intrinsics:
+        """The same intrinsics without distortion."""
+        return replace(self, distortion=NO_DISTORTION) if self.has_distortion else self
+
+    def distortion_dict(self) -> dict:
+        """``{"model": "polynomial", "k1": .., "k2": .., "k3": ..}``."""
+        k1, k2, k3 = self.distortion
+        return {"model": "polynomial", "k1": k1, "k2": k2, "k3": k3}
+
     def to_dict(self) -> dict:
         return {"fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy,
-                "width": self.width, "height": self.height}
+                "width": self.width, "height": self.height, "distortion": self.distortion_dict()}
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,8 @@ def test_cli_solves_a_good_file(tmp_path):
                 "iterations", "std", "opk_deg", "method"):
         assert key in out
     assert np.allclose(np.array(out["rotation"]), pb.R, atol=1e-2)
-    assert set(out["intrinsics"]) == {"fx", "fy", "cx", "cy", "width", "height"}
+    assert set(out["intrinsics"]) == {"fx", "fy", "cx", "cy", "width", "height", "distortion"}
+    assert out["intrinsics"]["distortion"] == {"model": "polynomial", "k1": 0.0, "k2": 0.0, "k3": 0.0}
     assert len(out["residuals_px"]) == 10 and all(out["inliers"])
 
 
