@@ -1,9 +1,9 @@
 """Inliers of a pose: MSAC scores of many hypotheses at once, and the refinement on a pose's inliers (local
 optimisation), shared by RANSAC (:mod:`solver.ransac`) and trimming (:mod:`solver.trim`).
 
-A line pair is an inlier when the RMS distance of its projected endpoints to its image line is ≤ the threshold
-and both endpoints are in front of the camera; a point pair when its reprojection error is ≤ the threshold and
-it is in front.
+A line pair is an inlier when its RMS distance (:mod:`solver.scoring`: of its projected endpoints to its image
+line, or of its image samples to its projected line) is ≤ the threshold and both endpoints are in front of the
+camera; a point pair when its reprojection error is ≤ the threshold and it is in front.
 """
 
 from __future__ import annotations
@@ -14,34 +14,10 @@ from .candidate import RobustFit
 from .data import SolveData
 from .geometry import depths, project_points
 from .refine import refine
+from .scoring import score_hypotheses
 from .types import Intrinsics, SolveOptions
 
-
-def score_hypotheses(R: np.ndarray, t: np.ndarray, K: Intrinsics, lines_px: np.ndarray, lines_3d: np.ndarray,
-                     thr: float, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """MSAC scores (H,) (lower is better) and inlier masks (H, N) of hypotheses R (H, 3, 3), t (H, 3).
-
-    ``f`` (H,) overrides fx per hypothesis (fy scaled by the same factor).
-    """
-    XT = lines_3d.reshape(-1, 3).T
-    Xc = np.matmul(R, XT) + t[:, :, None]                          # (H, 3, 2N)
-    z = Xc[:, 2]
-    zs = np.where(np.abs(z) < 1e-12, 1e-12, z)
-    fx = K.fx if f is None else f[:, None]
-    fy = K.fy if f is None else f[:, None] * (K.fy / K.fx)
-    u = fx * Xc[:, 0] / zs + K.cx
-    v = fy * Xc[:, 1] / zs + K.cy
-    a = np.repeat(lines_px[:, 0], 2)
-    b = np.repeat(lines_px[:, 1], 2)
-    c = np.repeat(lines_px[:, 2], 2)
-    d = (u * a + v * b + c).reshape(len(R), -1, 2)
-    rms2 = 0.5 * (d[..., 0] ** 2 + d[..., 1] ** 2)
-    front = (z.reshape(len(R), -1, 2) > 0).all(axis=2)
-    rms2 = np.where(front, rms2, np.inf)
-    inl = rms2 <= thr * thr
-    cap = thr * thr if np.isfinite(thr) else 1e12
-    score = np.minimum(rms2, cap).sum(axis=1)
-    return score, inl
+__all__ = ["point_inliers", "refine_on_inliers", "score_hypotheses"]
 
 
 def point_inliers(R: np.ndarray, t: np.ndarray, K: Intrinsics, p2: np.ndarray, p3: np.ndarray, thr: float
@@ -74,7 +50,7 @@ def refine_on_inliers(D: SolveData, R: np.ndarray, t: np.ndarray, K: Intrinsics,
         total_it += res.iterations
         R, t, K = res.R, res.t, res.K
         th = thr if free else 3.0 * thr
-        sc, new_inl = score_hypotheses(R[None], t[None], K, D.lines_px, D.lines_3d, th)
+        sc, new_inl = D.score(R[None], t[None], K, th)
         new_pin = point_inliers(R, t, K, D.points_2d, D.points_3d, th)
         stable = np.array_equal(new_inl[0], inl) and np.array_equal(new_pin, pin)
         if stable and free:

@@ -1,5 +1,6 @@
 """1-σ of the solved camera from the LM's JᵀJ: Σ = s² (JᵀJ)⁻¹ with s² = SSR / (m − p), propagated to the
-camera centre (m), the ω-φ-κ angles (deg) and each free intrinsic parameter.
+camera centre (m), the ω-φ-κ angles (deg) and each free intrinsic parameter (the focal length in px, the
+distortion coefficients k1, k2, k3 as one (3,) array, 0 for those held fixed).
 
 The parameters are the increments of :class:`solver.problem.CameraProblem`: 6 pose entries (ω, δt) first, then
 one per free intrinsic, so p = H's size and any number of intrinsics (focal length, distortion) is handled.
@@ -11,14 +12,16 @@ import math
 
 import numpy as np
 
-#: the key of each free intrinsic parameter's σ in the result
+#: the key of each free intrinsic parameter's σ in the result (the coefficients: an entry of "distortion")
 STD_KEYS = {"f": "focal_px"}
+#: the entry of each distortion coefficient in ``std["distortion"]``
+DISTORTION_ENTRY = {"k1": 0, "k2": 1, "k3": 2}
 
 
 def pose_std(R: np.ndarray, H: np.ndarray, ssr: float, m: int, estimate_focal: bool = False,
              H_inv: np.ndarray | None = None) -> dict:
-    """``{"position_m": (3,), "angles_deg": (3,), "focal_px": float | None}`` for the pose (and f), see
-    :func:`camera_std`."""
+    """``{"position_m": (3,), "angles_deg": (3,), "focal_px": float | None, "distortion": None}`` for the pose
+    (and f), see :func:`camera_std`."""
     return camera_std(R, H, ssr, m, ("f",) if estimate_focal else (), H_inv)
 
 
@@ -28,8 +31,8 @@ def camera_std(R: np.ndarray, H: np.ndarray, ssr: float, m: int, free: tuple[str
 
     R (3, 3) the world→camera rotation, H (p, p) = JᵀJ at the solution (H_inv its inverse, if known),
     ssr = Σ r² over m residuals, ``free`` the names of the intrinsic parameters after the 6 pose entries.
-    Returns ``position_m`` (3,), ``angles_deg`` (3,) and, per free name, its key in :data:`STD_KEYS`; a
-    ``focal_px`` of None says the focal length was not estimated.
+    Returns ``position_m`` (3,), ``angles_deg`` (3,), ``focal_px`` and ``distortion`` ((3,) for k1, k2, k3, 0
+    for a coefficient held fixed); None says the focal length / no distortion coefficient was estimated.
     """
     dof = m - H.shape[0]
     if dof <= 0:
@@ -45,14 +48,24 @@ def camera_std(R: np.ndarray, H: np.ndarray, ssr: float, m: int, free: tuple[str
     if not (math.isfinite(sum(var)) and min(var) >= 0.0):
         return _undetermined(free)   # a singular H: the pairs do not fix every direction of the camera
     sd = [v ** 0.5 for v in var]
-    std = {"position_m": np.array(sd[:3]), "angles_deg": np.degrees(sd[3:6]), "focal_px": None}
-    std.update({STD_KEYS[name]: s for name, s in zip(free, sd[6:])})
-    return std
+    return _intrinsic_std({"position_m": np.array(sd[:3]), "angles_deg": np.degrees(sd[3:6])}, free, sd[6:])
 
 
 def _undetermined(free: tuple[str, ...]) -> dict:
-    std = {"position_m": np.full(3, np.nan), "angles_deg": np.full(3, np.nan), "focal_px": None}
-    std.update({STD_KEYS[name]: np.nan for name in free})
+    return _intrinsic_std({"position_m": np.full(3, np.nan), "angles_deg": np.full(3, np.nan)}, free,
+                          [np.nan] * len(free))
+
+
+def _intrinsic_std(std: dict, free: tuple[str, ...], sd: list) -> dict:
+    """``std`` with the σ of the free intrinsics ``sd`` (in the order of ``free``) under their keys."""
+    std["focal_px"] = std["distortion"] = None
+    for name, s in zip(free, sd):
+        if name in DISTORTION_ENTRY:
+            if std["distortion"] is None:
+                std["distortion"] = np.zeros(3)
+            std["distortion"][DISTORTION_ENTRY[name]] = s
+        else:
+            std[STD_KEYS[name]] = s
     return std
 
 

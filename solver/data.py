@@ -10,6 +10,8 @@ import numpy as np
 from .constraints import point_normals, stack_constraints
 from .geometry import image_lines, plane_normals
 from .problem import PinholeRows, Problem
+from .samples import LineSamples
+from .scoring import score_hypotheses, score_samples
 from .types import Intrinsics
 
 
@@ -40,10 +42,12 @@ class SolveData(NamedTuple):
     dir_spread: float
     problem: Problem         #: the residual rows of all pairs
     rows: PinholeRows        #: the same, prepared for K's principal point and aspect
+    samples: LineSamples | None = None   #: the lines' samples in pinhole pixels of K, when they have samples
+    #: (then ``lines_2d`` are chords through them, and a line pair is scored by its samples' RMS distance)
 
     @classmethod
     def from_pairs(cls, lines_2d: np.ndarray, lines_3d: np.ndarray, points_2d: np.ndarray, points_3d: np.ndarray,
-                   K: Intrinsics) -> SolveData:
+                   K: Intrinsics, samples: LineSamples | None = None) -> SolveData:
         lines_px = image_lines(lines_2d)
         problem = Problem(lines_px, lines_3d, points_2d, points_3d)
         d = lines_3d[:, 1] - lines_3d[:, 0]
@@ -61,7 +65,15 @@ class SolveData(NamedTuple):
         spread = float(evd[0] / evd[2]) if evd[2] > 0 else 0.0
         return cls(len(lines_2d), len(points_2d), lines_2d, lines_3d, points_2d, points_3d, K, lines_px,
                    plane_normals(lines_px, K), dirs, point_normals(points_2d, K), centroid, radius, planarity, gram,
-                   evd, spread, problem, problem.block(K))
+                   evd, spread, problem, problem.block(K), samples)
+
+    def score(self, R: np.ndarray, t: np.ndarray, K: Intrinsics, thr: float, f: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """MSAC scores (H,) and line inlier masks (H, N) of hypotheses R (H, 3, 3), t (H, 3) (``f`` (H,) their
+        focal lengths, default K's), see :mod:`solver.scoring`."""
+        if self.samples is None:
+            return score_hypotheses(R, t, K, self.lines_px, self.lines_3d, thr, f)
+        return score_samples(R, t, K, self.samples, self.lines_3d, thr, f)
 
     def subproblem(self, line_mask: np.ndarray, point_mask: np.ndarray) -> Problem:
         """The residual rows of the selected pairs (masks (N,), (M,) bool)."""

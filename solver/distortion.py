@@ -11,9 +11,11 @@ maps photo → pinhole (vectorised, safeguarded Newton on the radius). Pixels as
 y down, pixel centres at +0.5).
 
 The radius map ρ → ρ · L(ρ²) must increase out to the frame: its derivative 1 + 3 k1 s + 5 k2 s² + 7 k3 s³
-(s = ρ²) is positive up to the first positive root s_f (the fold). Coefficients are valid for a frame when its
-farthest corner (distorted, normalised) lies inside the image of [0, √s_f): then every pixel of the photo has
-one undistorted point (:func:`check_distortion`).
+(s = ρ²) is positive up to the first positive root s_f (the fold, :func:`max_monotonic_radius`). Coefficients
+are valid for a frame when s_f lies beyond its farthest corner (:func:`corner_radius`, normalised):
+:func:`check_distortion`. Distorting is then one-to-one over the frame; undistorting maps every photo pixel up
+to the radius the fold reaches (:func:`max_distorted_radius`) back onto the monotonic branch, and gives NaN
+beyond it (with strong barrel distortion from k1 alone, the photo's extreme corners can lie there).
 """
 
 from __future__ import annotations
@@ -93,19 +95,28 @@ def undistort_normalised(xd: np.ndarray, k) -> np.ndarray:
 
 
 def undistort_radius(rd: np.ndarray, k) -> np.ndarray:
-    """Undistorted radii ρ (same shape) with ρ L(ρ²) = rd on the monotonic branch; NaN beyond the fold."""
-    k1, k2, k3 = _poly(k)
-    rho_f = _fold_radius(k1, k2, k3)
+    """Undistorted radii ρ with ρ L(ρ²) = rd on the monotonic branch; NaN beyond the fold.
+
+    ``k`` = (k1, k2, k3): numbers, or arrays that broadcast with ``rd`` (many lenses at once, e.g. (G, 1) against
+    radii (S,) -> (G, S)).
+    """
+    k1, k2, k3 = (np.asarray(v, dtype=float) for v in k)
     rd = np.asarray(rd, dtype=float)
-    lo = np.zeros_like(rd)
-    hi = np.full_like(rd, rho_f)
-    beyond = ~(rd < max_distorted_radius((k1, k2, k3)))           # also NaN input
+    if k1.ndim == k2.ndim == k3.ndim == 0:
+        rho_f = _fold_radius(float(k1), float(k2), float(k3))
+        r_max = max_distorted_radius((k1, k2, k3))
+    else:
+        rho_f = np.vectorize(_fold_radius, otypes=[float])(k1, k2, k3)
+        r_max = np.vectorize(lambda a, b, c: max_distorted_radius((a, b, c)), otypes=[float])(k1, k2, k3)
+    shape = np.broadcast_shapes(rd.shape, k1.shape, k2.shape, k3.shape)
+    lo = np.zeros(shape)
+    hi = np.broadcast_to(rho_f, shape).copy()
+    beyond = ~(rd < r_max)                                         # also NaN input
     with np.errstate(all="ignore"):
         s = rd * rd
         L = 1.0 + s * (k1 + s * (k2 + s * k3))
         rho = np.where(L > 0.0, rd / L, rd)            # the first-order inverse: 2–3 Newton steps from there
-        if math.isfinite(rho_f):
-            rho = np.minimum(rho, 0.999 * rho_f)
+        rho = np.minimum(rho, 0.999 * hi)
         for _ in range(MAX_NEWTON):
             s = rho * rho
             g = rho * (1.0 + s * (k1 + s * (k2 + s * k3))) - rd
@@ -121,7 +132,8 @@ def undistort_radius(rd: np.ndarray, k) -> np.ndarray:
             rho = new
             if not (step > 4e-16 * (1.0 + rho)).any():
                 break
-    rho[beyond] = np.nan
+    rho = np.broadcast_to(rho, shape).copy()
+    rho[np.broadcast_to(beyond, shape)] = np.nan
     return rho
 
 
@@ -146,7 +158,8 @@ def undistort(K: Intrinsics, uv: np.ndarray) -> np.ndarray:
 
 
 def corner_radius(K: Intrinsics) -> float:
-    """The distorted normalised radius of the frame's farthest corner (the corners of the outer pixels)."""
+    """The normalised radius of the frame's farthest corner (the outer corner of the corner pixel), ((x − cx)/fx,
+    (y − cy)/fy) of the corner pixel."""
     dx = max(abs(0.0 - K.cx), abs(K.width - K.cx)) / K.fx
     dy = max(abs(0.0 - K.cy), abs(K.height - K.cy)) / K.fy
     return math.hypot(dx, dy)
@@ -155,16 +168,14 @@ def corner_radius(K: Intrinsics) -> float:
 def fold_message(K: Intrinsics, k=None) -> str | None:
     """Why the coefficients k (default K's) fold the image over inside K's frame, or None when they do not."""
     k = K.distortion if k is None else k
-    r_max = max_distorted_radius(k)
-    r_c = corner_radius(K)
-    if r_c < r_max:
-        return None
     rho_f = max_monotonic_radius(k)
+    r_c = corner_radius(K)
+    if r_c < rho_f:
+        return None
     f = math.sqrt(K.fx * K.fy)
     return (f"distortion (k1, k2, k3) = ({k[0]:g}, {k[1]:g}, {k[2]:g}) folds the image over at the normalised "
-            f"radius {r_max:.4g} (about {f * r_max:.1f} px from the principal point; undistorted radius "
-            f"{rho_f:.4g}), inside the frame, whose farthest corner is at {r_c:.4g} ({f * r_c:.1f} px): "
-            "the mapping must stay monotonic out to the corners")
+            f"radius {rho_f:.4g} (about {f * rho_f:.1f} px from the principal point), inside the frame, whose "
+            f"farthest corner is at {r_c:.4g} ({f * r_c:.1f} px): the mapping must stay monotonic out to the corners")
 
 
 def check_distortion(K: Intrinsics) -> None:

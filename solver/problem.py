@@ -6,9 +6,10 @@ State
 Parameters (the increment δ of size p = 6 + len(free))
     δ[0:3] = ω and δ[3:6] = δt move the camera frame: x_c ← exp([ω]×) x_c + δt (R ← exp([ω]×) R,
     t ← exp([ω]×) t + δt: ω turns the camera about its own centre). Then one entry per name in ``free``, the
-    intrinsics estimated with the pose, in that order: today ``"f"`` (fx = f, fy = f · fy/fx of the start). A
-    new intrinsic (e.g. the distortion coefficients ``"k1"``, ``"k2"``) is one entry of :data:`INTRINSIC_STEPS`
-    (how its δ moves K) plus its Jacobian rows in the blocks; :mod:`solver.covariance` reads its σ by name.
+    intrinsics estimated with the pose, in that order: ``"f"`` (fx = f, fy = f · fy/fx of the start) and the
+    distortion coefficients ``"k1"``, ``"k2"``, ``"k3"`` (:mod:`solver.distortion`), moved together by
+    :func:`step_intrinsics` (a step that makes the lens fold the frame over leaves the domain); the blocks give
+    their Jacobian rows; :mod:`solver.covariance` reads their σ by name.
 
 Residual blocks
     A block has ``residuals(x) -> (m_b,)`` and ``linearize(x, free) -> (r (m_b,), JT (p, m_b))``, its rows in
@@ -17,20 +18,22 @@ Residual blocks
 
     - :class:`PinholeRows` (pinhole camera): every line endpoint against its image line (two rows per two-point
       line) and every point against the lines u = u_p, v = v_p (its reprojection error, two rows per point);
-    - blocks for curved edges add rows of their own kind, e.g. each image sample of an M-sample line against the
-      projection of its 3D line through K's distortion, next to PinholeRows for the two-point lines.
+    - :class:`solver.sample_rows.SampleRows` (through K's distortion): every image sample of a line against the
+      projection of its 3D line (one row per sample), and :class:`solver.sample_rows.PointRows`: every point's
+      distorted reprojection error (two rows per point). They model "f", "k1", "k2" and "k3".
 
 Conventions as in :mod:`solver.types`.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
 from .geometry import so3_exp
-from .types import Intrinsics
+from .types import Intrinsics, InvalidInputError
 
 
 class CameraState(NamedTuple):
@@ -52,12 +55,30 @@ class CameraState(NamedTuple):
         return cls(np.concatenate((R, t[:, None]), axis=1), K)
 
 
-def _step_focal(K: Intrinsics, d: float) -> Intrinsics | None:
-    return K.with_focal(K.fx + d) if K.fx + d > 0.0 else None
+#: the intrinsic parameters an increment can move: the focal length and the distortion coefficients
+#: (their index in ``Intrinsics.distortion``)
+INTRINSICS = {"f": None, "k1": 0, "k2": 1, "k3": 2}
 
 
-#: how an increment entry moves each free intrinsic parameter (None: the step leaves the domain)
-INTRINSIC_STEPS = {"f": _step_focal}
+def step_intrinsics(K: Intrinsics, free: tuple[str, ...], d: list[float]) -> Intrinsics | None:
+    """K moved by the increments d of the parameters ``free`` (all at once), or None when that leaves the domain:
+    a focal length ≤ 0, or a lens that folds the frame over (:mod:`solver.distortion`)."""
+    f, k = K.fx, None
+    for name, di in zip(free, d):
+        j = INTRINSICS[name]
+        if j is None:
+            f += di
+        else:
+            k = list(K.distortion) if k is None else k
+            k[j] += di
+    if not f > 0.0:
+        return None
+    try:
+        if k is None:
+            return K.with_focal(f)
+        return replace(K, fx=f, fy=f * (K.fy / K.fx), distortion=tuple(k))
+    except InvalidInputError:      # the lens folds the frame over (at this focal length)
+        return None
 
 
 class Problem:
@@ -169,8 +190,7 @@ class CameraProblem:
         P[:, 3] += delta[3:6]
         K = x.K
         if self.free:
-            for name, d in zip(self.free, delta[6:].tolist()):
-                K = INTRINSIC_STEPS[name](K, d)
-                if K is None:
-                    return None
+            K = step_intrinsics(K, self.free, delta[6:].tolist())
+            if K is None:
+                return None
         return CameraState(P, K)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .candidate import Candidate, Hypothesis, RobustFit
-from .consensus import refine_on_inliers, score_hypotheses
+from .consensus import refine_on_inliers
 from .data import SolveData
 from .samplers import hyp_dlt6, hyp_p3l, hyp_planar4
 from .types import Intrinsics, SolveOptions
@@ -41,7 +41,7 @@ def ransac(D: SolveData, K: Intrinsics, thr: float, estimate_focal: bool, opts: 
     rng = np.random.default_rng(opts.seed)
     hyps: list[Hypothesis] = []
     if prior is not None:
-        sc, inl = score_hypotheses(prior.R[None], prior.t[None], prior.K, D.lines_px, D.lines_3d, thr)
+        sc, inl = D.score(prior.R[None], prior.t[None], prior.K, thr)
         hyps.append(Hypothesis(float(sc[0]), prior.R, prior.t, prior.K, inl[0], "start"))
     if estimate_focal:
         hyps += _focal_free_hypotheses(D, K, thr, opts, rng)
@@ -103,7 +103,7 @@ def _sample(D: SolveData, K: Intrinsics, thr: float, k: int, gen, opts: SolveOpt
         drawn += B
         if len(R) == 0:
             continue
-        sc, inl = score_hypotheses(R, t, K, D.lines_px, D.lines_3d, thr, f)
+        sc, inl = D.score(R, t, K, thr, f)
         for i in np.argsort(sc)[:TOP]:
             hyps.append(Hypothesis(float(sc[i]), R[i], t[i], K if f is None else K.with_focal(float(f[i])),
                                    inl[i], src))

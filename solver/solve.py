@@ -1,4 +1,5 @@
-"""``solve_pose``: the default method (global start → LM) and the dispatcher to ``method="seed"``.
+"""``solve_pose``: the default method (global start → LM) and the dispatcher to ``method="seed"`` and to the
+default method for samples along curved edges and lens distortion (:mod:`solver.solve_lens`).
 
 Pipeline of the default method:
 
@@ -26,10 +27,18 @@ from .ransac import ransac
 from .refine import RefineResult, refine_rows
 from .starts import linear_starts, p3l_starts
 from .trim import trim
-from .types import CheiralityError, DegenerateConfigurationError, Intrinsics, PoseResult, SolveOptions
+from .types import (
+    CheiralityError,
+    DegenerateConfigurationError,
+    Intrinsics,
+    InvalidInputError,
+    PoseResult,
+    SolveOptions,
+)
 from .validate import (
     check_counts,
     check_degenerate,
+    check_estimate_distortion,
     check_flag,
     check_initial,
     check_inputs,
@@ -41,20 +50,27 @@ from .validate import (
 
 def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool = True,
                estimate_focal: bool = False, method: str = "auto", threshold_px: float | None = None,
-               points_2d=None, points_3d=None, options: SolveOptions | None = None) -> PoseResult:
-    """Camera pose (and optionally focal length) from 2D↔3D line pairs (and optional point pairs).
+               points_2d=None, points_3d=None, options: SolveOptions | None = None,
+               estimate_distortion: str | None = None) -> PoseResult:
+    """Camera pose (and optionally focal length and lens distortion) from 2D↔3D line pairs (and point pairs).
 
     Parameters
     ----------
-    lines_2d : (N, 2, 2) image segment endpoints, pixels (top-left origin, y down, pixel centres at +0.5).
+    lines_2d : (N, 2, 2) image segment endpoints, or a sequence of N arrays (M_i, 2), M_i ≥ 2: image points along
+        each edge, ordered along it (the first and last are its ends). Pixels of the photo as taken (top-left
+        origin, y down, pixel centres at +0.5; distorted by K's lens).
     lines_3d : (N, 2, 3) world segment endpoints, metres. Endpoints need not correspond to the 2D ones.
-    K : intrinsics; its focal length is the start when ``estimate_focal``.
+    K : intrinsics and lens distortion; the focal length / distortion are the start when estimated.
     initial : optional (R (3, 3), t (3,)) world→camera start; required by ``method="seed"``.
     robust : search for wrong pairs (RANSAC) when not every pair fits.
     estimate_focal : refine fx = fy (aspect kept) too; needs ≥ 6 pairs.
-    method : ``"auto"`` (default) or ``"seed"`` (the seed paper's Gauss–Newton, for reproduction).
-    threshold_px : inlier threshold on a pair's RMS endpoint-to-line distance (default 4 px).
-    points_2d, points_3d : optional (M, 2) / (M, 3) point pairs.
+    method : ``"auto"`` (default) or ``"seed"`` (the seed paper's Gauss–Newton, for reproduction: two-point
+        lines on a pinhole camera only).
+    threshold_px : inlier threshold on a pair's RMS distance (default 4 px): of its projected endpoints to its
+        image line for two-point lines on a pinhole camera, else of its image points to its projected line.
+    points_2d, points_3d : optional (M, 2) / (M, 3) point pairs (photo pixels, as taken).
+    estimate_distortion : None, ``"k1"`` or ``"k1k2"``: estimate these coefficients jointly with the pose (and
+        the focal length), K's other coefficients held; needs lines with ≥ 3 image points off the image centre.
 
     Raises
     ------
@@ -63,13 +79,22 @@ def solve_pose(lines_2d, lines_3d, K: Intrinsics, *, initial=None, robust: bool 
     opts = check_options(options)
     check_method(method)
     robust, estimate_focal = check_flag(robust, "robust"), check_flag(estimate_focal, "estimate_focal")
+    free_k = check_estimate_distortion(estimate_distortion)
     thr = check_threshold(threshold_px, opts.threshold_px)
-    l2, l3, p2, p3 = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
+    C = check_inputs(lines_2d, lines_3d, K, points_2d, points_3d)
+    l2, l3, p2, p3 = C.lines_2d, C.lines_3d, C.points_2d, C.points_3d
     initial = check_initial(initial)
+    lens = bool(free_k) or K.has_distortion or (C.samples is not None and bool((C.samples.counts > 2).any()))
     if method == "seed":
+        if lens:
+            raise InvalidInputError("method='seed' (the seed paper's formulation) takes two-point lines on a "
+                                    "pinhole camera: no samples along the edges, no distortion")
         from .seed import solve_seed
         return solve_seed(l2, l3, K, initial, opts)
     check_counts(len(l2), len(p2), estimate_focal)
+    if lens:
+        from .solve_lens import solve_lens
+        return solve_lens(C, K, thr, initial, robust, estimate_focal, free_k, opts)
     D = SolveData.from_pairs(l2, l3, p2, p3, K)
     check_degenerate(D)
     return _default_method(D, thr, initial, robust, estimate_focal, opts)
@@ -86,8 +111,33 @@ class _Search(NamedTuple):
     fits: bool               #: every pair fits ``best`` within the threshold
 
 
+class PinholeSolution(NamedTuple):
+    """The default method's answer on the pinhole rows, before it becomes a PoseResult."""
+
+    fit: RefineResult               #: the refinement the answer comes from (on the inliers)
+    r: np.ndarray                   #: all pairs' residuals at its camera
+    robust_fit: RobustFit | None    #: the search for wrong pairs that found it (None: every pair is an inlier)
+    iterations: int
+    label: str                      #: ``PoseResult.method``
+
+    @property
+    def line_inliers(self) -> np.ndarray | None:
+        return None if self.robust_fit is None else self.robust_fit.line_inliers
+
+    @property
+    def point_inliers(self) -> np.ndarray | None:
+        return None if self.robust_fit is None else self.robust_fit.point_inliers
+
+
 def _default_method(D: SolveData, thr: float, initial, robust: bool, estimate_focal: bool,
                     opts: SolveOptions) -> PoseResult:
+    s = pinhole_solution(D, thr, initial, robust, estimate_focal, opts)
+    return _result(D, s.fit, s.r, s.robust_fit, s.iterations, s.label, estimate_focal)
+
+
+def pinhole_solution(D: SolveData, thr: float, initial, robust: bool, estimate_focal: bool,
+                     opts: SolveOptions) -> PinholeSolution:
+    """Steps 1–4 of the default method on D's pinhole rows (see the module docstring)."""
     iters = 0
     if initial is not None:
         # a start close to the answer (e.g. the previous solve while the user edits lines): refine it first; if
@@ -96,8 +146,7 @@ def _default_method(D: SolveData, thr: float, initial, robust: bool, estimate_fo
         iters = near.iterations
         if near.best is not None and _fits_all(D, near.best.fit.r, thr):
             done = _converge(D, near.best, estimate_focal, opts)
-            return _result(D, done.best.fit, done.best.fit.r, None, iters + done.iterations, "initial+lm",
-                           estimate_focal)
+            return PinholeSolution(done.best.fit, done.best.fit.r, None, iters + done.iterations, "initial+lm")
     found = _global_search(D, initial, thr, robust, estimate_focal, opts)
     best, iters = found.best, iters + found.iterations
     if robust and not found.fits:
@@ -106,12 +155,12 @@ def _default_method(D: SolveData, thr: float, initial, robust: bool, estimate_fo
             how = "trimmed" if rf.source == "trimmed" else "ransac-" + (best.label if rf.source == "start"
                                                                          else rf.source)
             r = D.problem.residuals(rf.fit.R, rf.fit.t, rf.fit.K)
-            return _result(D, rf.fit, r, rf, iters + rf.iterations, how + "+lm", estimate_focal)
+            return PinholeSolution(rf.fit, r, rf, iters + rf.iterations, how + "+lm")
     if best is None:
         check_degenerate(D, scale=_extent(D))  # a degenerate configuration explains the failure best
         raise CheiralityError(f"no pose puts the {D.n} world lines in front of the camera "
                               "(check the pairs and the focal length)")
-    return _result(D, best.fit, best.fit.r, None, iters, best.label + "+lm", estimate_focal)
+    return PinholeSolution(best.fit, best.fit.r, None, iters, best.label + "+lm")
 
 
 def _global_search(D: SolveData, initial, thr: float, robust: bool, estimate_focal: bool, opts: SolveOptions

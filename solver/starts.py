@@ -7,7 +7,6 @@ from itertools import combinations
 import numpy as np
 
 from .candidate import Start
-from .consensus import score_hypotheses
 from .data import SolveData
 from .init_dlt import dlt_pose
 from .init_planar import planar_poses
@@ -48,5 +47,5 @@ def p3l_starts(D: SolveData, K: Intrinsics, seed: int, max_triples: int = 40) ->
     R, t, _ = p3l(D.normals[T], D.dirs[T], D.lines_3d[T, 0], rng)
     if len(R) == 0:
         return []
-    score, _ = score_hypotheses(R, t, K, D.lines_px, D.lines_3d, np.inf)
+    score, _ = D.score(R, t, K, np.inf)
     return [Start(R[i], t[i], K, "p3l") for i in np.argsort(score)[:4]]

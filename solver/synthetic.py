@@ -5,6 +5,11 @@ Protocol (after the seed paper's simulation): a 1280×960 px camera with f = 967
 The drawn 2D segment is a random sub-segment of the projected edge (a photo often shows only part of an edge),
 so the 2D and 3D endpoints do not correspond.
 
+With ``distortion`` the camera has that lens (:mod:`solver.distortion`): the scene is drawn in the photo's
+(distorted) frame and every image point goes through the lens. With ``samples=(lo, hi)`` each line's image is
+lo–hi points (uniformly many) spread evenly along the visible part of its edge, through the lens, each with its
+own noise (``lines_2d`` is then their first and last, ``samples_2d`` all of them).
+
 Scene kinds: ``"general"`` (random segments), ``"coplanar"`` (random segments on one plane),
 ``"coplanar-grid"`` (two families of parallel lines on a plane, a facade), ``"parallel3"`` (three orthogonal
 families of parallel lines, not coplanar, a building), ``"parallel2"`` (two families, not coplanar).
@@ -16,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .distortion import distort, max_monotonic_radius, undistort
 from .geometry import project_points
 from .types import Intrinsics
 
@@ -28,7 +34,8 @@ class Problem:
     """One synthetic problem.
 
     lines_2d (N, 2, 2) noisy pixel endpoints; lines_3d (N, 2, 3) world endpoints; R (3, 3), t (3,) the true
-    world→camera pose; K intrinsics; inliers (N,) False for the wrong pairs; points_2d (M, 2), points_3d (M, 3).
+    world→camera pose; K intrinsics (with the lens); inliers (N,) False for the wrong pairs; points_2d (M, 2),
+    points_3d (M, 3); samples_2d: N arrays (M_i, 2) of noisy points along each edge, or None.
     """
 
     lines_2d: np.ndarray
@@ -41,6 +48,12 @@ class Problem:
     sigma: float
     points_2d: np.ndarray
     points_3d: np.ndarray
+    samples_2d: list | None = None
+
+    @property
+    def lines(self):
+        """What the solver is given as ``lines_2d``: the samples when there are any, else the endpoints."""
+        return self.lines_2d if self.samples_2d is None else self.samples_2d
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -56,23 +69,36 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 
 def _backproject(K: Intrinsics, uv: np.ndarray, depth: float) -> np.ndarray:
+    """The camera-frame point at ``depth`` seen at the photo pixel uv."""
+    if K.has_distortion:
+        uv = undistort(K, uv)
     return np.array([(uv[0] - K.cx) / K.fx, (uv[1] - K.cy) / K.fy, 1.0]) * depth
 
 
 def _visible(K: Intrinsics, Xc: np.ndarray, margin: float = 2.0) -> bool:
     if not (8.0 <= Xc[2] <= 25.0):
         return False
-    u = K.fx * Xc[0] / Xc[2] + K.cx
-    v = K.fy * Xc[1] / Xc[2] + K.cy
+    u, v = _proj_c(K, Xc)
     return margin <= u <= K.width - margin and margin <= v <= K.height - margin
 
 
 def _proj_c(K: Intrinsics, Xc: np.ndarray) -> np.ndarray:
-    return np.array([K.fx * Xc[0] / Xc[2] + K.cx, K.fy * Xc[1] / Xc[2] + K.cy])
+    """The photo pixel (through the lens) of the camera-frame point Xc (3,) (or points (..., 3)); NaN where the
+    lens folds (beyond its monotonic radius no real lens shows the point)."""
+    uv = np.array([K.fx * Xc[..., 0] / Xc[..., 2] + K.cx, K.fy * Xc[..., 1] / Xc[..., 2] + K.cy])
+    if not K.has_distortion:
+        return uv
+    rho = np.hypot((uv[0] - K.cx) / K.fx, (uv[1] - K.cy) / K.fy)
+    return np.where(rho < max_monotonic_radius(K.distortion), distort(K, uv.T).T, np.nan)
 
 
 def _random_pixel(rng: np.random.Generator, K: Intrinsics) -> np.ndarray:
-    return rng.uniform([10.0, 10.0], [K.width - 10.0, K.height - 10.0])
+    """A random pixel of the photo (one that the lens shows: with strong barrel distortion the extreme corners
+    of the photo have no pinhole point)."""
+    while True:
+        uv = rng.uniform([10.0, 10.0], [K.width - 10.0, K.height - 10.0])
+        if not K.has_distortion or np.isfinite(undistort(K, uv)).all():
+            return uv
 
 
 def _segment_general(rng, K, min_px):
@@ -111,10 +137,14 @@ def _unit(v):
 
 def random_problem(rng: np.random.Generator, n: int, sigma: float = 1.0, kind: str = "general",
                    outlier_ratio: float = 0.0, K: Intrinsics = PAPER_INTRINSICS, n_points: int = 0,
-                   partial: bool = True, min_px: float = 60.0) -> Problem:
-    """A random problem of ``n`` line pairs (``round(outlier_ratio * n)`` of them wrong) and ``n_points`` points."""
+                   partial: bool = True, min_px: float = 60.0, distortion=None,
+                   samples: tuple[int, int] | None = None) -> Problem:
+    """A random problem of ``n`` line pairs (``round(outlier_ratio * n)`` of them wrong) and ``n_points`` points,
+    seen through the lens ``distortion`` (k1, k2, k3) (default K's), with ``samples`` = (lo, hi) points per line."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}")
+    if distortion is not None:
+        K = K.with_distortion(distortion)
     R = random_rotation(rng)
     C = rng.uniform(-10.0, 10.0, size=3)
     t = -R @ C
@@ -122,19 +152,33 @@ def random_problem(rng: np.random.Generator, n: int, sigma: float = 1.0, kind: s
 
     lines_3d = (segs_c.reshape(-1, 3) - t) @ R  # X = Rᵀ (x_c - t)
     lines_3d = lines_3d.reshape(n, 2, 3)
-    lines_2d = np.empty((n, 2, 2))
-    for i, (A, B) in enumerate(segs_c):
-        s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
-        lines_2d[i, 0] = _proj_c(K, A + s0 * (B - A))
-        lines_2d[i, 1] = _proj_c(K, A + s1 * (B - A))
-    lines_2d += rng.normal(scale=sigma, size=lines_2d.shape)
-    inliers = _make_wrong_pairs(rng, K, R, t, lines_2d, lines_3d, outlier_ratio, sigma, min_px)
+    if samples is None:
+        lines_2d = np.empty((n, 2, 2))
+        for i, (A, B) in enumerate(segs_c):
+            s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
+            lines_2d[i, 0] = _proj_c(K, A + s0 * (B - A))
+            lines_2d[i, 1] = _proj_c(K, A + s1 * (B - A))
+        lines_2d += rng.normal(scale=sigma, size=lines_2d.shape)
+        samples_2d = None
+    else:
+        samples_2d = [_edge_samples(rng, K, A, B, samples, sigma, partial) for A, B in segs_c]
+        lines_2d = np.array([[a[0], a[-1]] for a in samples_2d]).reshape(n, 2, 2)
+    inliers = _make_wrong_pairs(rng, K, R, t, lines_2d, lines_3d, outlier_ratio, sigma, min_px, samples_2d, samples)
 
     pts_c = np.array([_backproject(K, _random_pixel(rng, K), rng.uniform(8, 25)) for _ in range(n_points)])
     points_3d = ((pts_c - t) @ R) if n_points else np.zeros((0, 3))
     points_2d = (project_points(R, t, K, points_3d) + rng.normal(scale=sigma, size=(n_points, 2))
                  if n_points else np.zeros((0, 2)))
-    return Problem(lines_2d, lines_3d, K, R, t, inliers, kind, sigma, points_2d, points_3d)
+    return Problem(lines_2d, lines_3d, K, R, t, inliers, kind, sigma, points_2d, points_3d, samples_2d)
+
+
+def _edge_samples(rng: np.random.Generator, K: Intrinsics, A: np.ndarray, B: np.ndarray, count: tuple[int, int],
+                  sigma: float, partial: bool) -> np.ndarray:
+    """count = (lo, hi): lo–hi noisy photo points (M, 2) evenly along the (visible part of the) edge A–B."""
+    s0, s1 = (rng.uniform(0.0, 0.3), rng.uniform(0.7, 1.0)) if partial else (0.0, 1.0)
+    m = int(rng.integers(count[0], count[1] + 1))
+    s = np.linspace(s0, s1, m)[:, None]
+    return _proj_c(K, A + s * (B - A)).T + rng.normal(scale=sigma, size=(m, 2))
 
 
 def _segments(rng: np.random.Generator, K: Intrinsics, n: int, kind: str, min_px: float) -> np.ndarray:
@@ -166,8 +210,10 @@ def _segments(rng: np.random.Generator, K: Intrinsics, n: int, kind: str, min_px
 
 
 def _make_wrong_pairs(rng: np.random.Generator, K: Intrinsics, R: np.ndarray, t: np.ndarray, lines_2d: np.ndarray,
-                      lines_3d: np.ndarray, outlier_ratio: float, sigma: float, min_px: float) -> np.ndarray:
-    """Replace ``round(outlier_ratio · n)`` image lines (in place) by other edges of the scene; the inlier mask."""
+                      lines_3d: np.ndarray, outlier_ratio: float, sigma: float, min_px: float,
+                      samples_2d: list | None = None, count: tuple[int, int] | None = None) -> np.ndarray:
+    """Replace ``round(outlier_ratio · n)`` image lines (in place: lines_2d, and samples_2d when given) by other
+    edges of the scene; the inlier mask."""
     n = len(lines_2d)
     inliers = np.ones(n, dtype=bool)
     n_out = int(round(outlier_ratio * n))
@@ -177,12 +223,18 @@ def _make_wrong_pairs(rng: np.random.Generator, K: Intrinsics, R: np.ndarray, t:
         # a wrong pair: the image line belongs to some other edge of the scene
         while True:
             A, B = _segment_general(rng, K, min_px)
-            uv = np.array([_proj_c(K, A), _proj_c(K, B)]) + rng.normal(scale=sigma, size=(2, 2))
+            if samples_2d is None:
+                uv = np.array([_proj_c(K, A), _proj_c(K, B)]) + rng.normal(scale=sigma, size=(2, 2))
+            else:
+                pts = _edge_samples(rng, K, A, B, count, sigma, False)
+                uv = pts[[0, -1]]
             proj = project_points(R, t, K, lines_3d[i])
             l = np.cross(np.append(uv[0], 1.0), np.append(uv[1], 1.0))
             l /= np.linalg.norm(l[:2])
             if np.min(np.abs(proj @ l[:2] + l[2])) > 20.0:
                 lines_2d[i] = uv
+                if samples_2d is not None:
+                    samples_2d[i] = pts
                 break
         inliers[i] = False
     return inliers

@@ -1,4 +1,5 @@
-"""Input checks of ``solve_pose``: options, shapes, finiteness, zero-length segments, counts, degeneracy."""
+"""Input checks of ``solve_pose``: options, shapes, finiteness, zero-length segments, counts, degeneracy, and the
+requests about lens distortion."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .data import SolveData
+from .distortion import corner_radius
+from .samples import LineSamples
 from .types import (
     MAX_MAGNITUDE,
     DegenerateConfigurationError,
@@ -18,6 +21,8 @@ from .types import (
 )
 
 METHODS = ("auto", "seed")
+#: ``estimate_distortion`` -> the coefficients estimated
+ESTIMATES = {None: (), "k1": ("k1",), "k1k2": ("k1", "k2")}
 _DEFAULT_OPTIONS = SolveOptions()
 
 
@@ -48,10 +53,18 @@ def as_array(x, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
 class Checked(NamedTuple):
     """Validated inputs."""
 
-    lines_2d: np.ndarray   #: (N, 2, 2)
+    lines_2d: np.ndarray   #: (N, 2, 2) (the first and last sample of lines given as samples)
     lines_3d: np.ndarray   #: (N, 2, 3)
     points_2d: np.ndarray  #: (M, 2)
     points_3d: np.ndarray  #: (M, 3)
+    samples: LineSamples | None = None   #: the lines' samples, when they were given as samples
+
+
+def check_estimate_distortion(value) -> tuple[str, ...]:
+    """The coefficients ``estimate_distortion`` asks for: () for None, ("k1",) or ("k1", "k2")."""
+    if value is None or (isinstance(value, str) and value in ESTIMATES):
+        return ESTIMATES[value]
+    raise InvalidInputError(f"estimate_distortion must be None, 'k1' or 'k1k2', got {value!r:.60}")
 
 
 def check_method(method) -> None:
@@ -110,10 +123,10 @@ def check_initial(initial) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d) -> Checked:
-    """Validated arrays: (N, 2, 2), (N, 2, 3), (M, 2), (M, 3)."""
+    """Validated arrays: (N, 2, 2) (or N sample arrays (M_i, 2)), (N, 2, 3), (M, 2), (M, 3)."""
     if not isinstance(K, Intrinsics):
         raise InvalidInputError(f"K must be a solver.Intrinsics, got {type(K).__name__}")
-    l2 = as_array(lines_2d, (2, 2), "lines_2d")
+    l2, samples = check_lines_2d(lines_2d)
     l3 = as_array(lines_3d, (2, 3), "lines_3d")
     if len(l2) != len(l3):
         raise InvalidInputError(f"lines_2d has {len(l2)} lines but lines_3d has {len(l3)}")
@@ -127,7 +140,48 @@ def check_inputs(lines_2d, lines_3d, K, points_2d, points_3d) -> Checked:
     if len(p2) != len(p3):
         raise InvalidInputError(f"points_2d has {len(p2)} points but points_3d has {len(p3)}")
     _check_lengths(l2, l3)
-    return Checked(l2, l3, p2, p3)
+    return Checked(l2, l3, p2, p3, samples)
+
+
+def check_lines_2d(lines_2d) -> tuple[np.ndarray, LineSamples | None]:
+    """The lines' ends (N, 2, 2), and their samples when they are given as N arrays of M_i ≥ 2 samples (a
+    sequence, or an (N, M, 2) array with M ≠ 2)."""
+    try:
+        return as_array(lines_2d, (2, 2), "lines_2d"), None
+    except InvalidInputError as exc:
+        first = exc
+    arrays = _sample_arrays(lines_2d)
+    if arrays is None or _shape(lines_2d)[1:] == (2, 2):     # (N, 2, 2) with bad values: that error is clearer
+        raise first
+    checked = []
+    for i, a in enumerate(arrays):
+        try:
+            a = as_array(a, (2,), f"lines_2d[{i}]")
+        except RecursionError:
+            raise InvalidInputError(f"lines_2d[{i}] must be real numbers of shape (M, 2)") from None
+        if len(a) < 2:
+            raise InvalidInputError(f"lines_2d[{i}] must hold at least 2 image points (the ends), got {len(a)}")
+        checked.append(a)
+    samples = LineSamples.from_arrays(checked)
+    return (samples.ends() if samples.n else np.zeros((0, 2, 2))), samples
+
+
+def _shape(x) -> tuple:
+    try:
+        return np.shape(x)
+    except (ValueError, TypeError, RecursionError):
+        return ()
+
+
+def _sample_arrays(lines_2d) -> list | None:
+    """``lines_2d`` as a list of per-line arrays when it can be one (a list / tuple, an object array, or an
+    (N, M, 2) array), else None."""
+    if isinstance(lines_2d, (list, tuple)):
+        return list(lines_2d)
+    if isinstance(lines_2d, np.ndarray) and (lines_2d.dtype == object and lines_2d.ndim == 1 or
+                                             lines_2d.ndim == 3 and lines_2d.shape[2] == 2):
+        return list(lines_2d)
+    return None
 
 
 def _check_lengths(l2: np.ndarray, l3: np.ndarray) -> None:
@@ -204,3 +258,46 @@ def _may_meet(p: np.ndarray, d: np.ndarray, q: np.ndarray, e: np.ndarray, tol: f
         return True
     # the distance is |(q − p) · (d × e)| / |d × e|
     return abs(float(np.linalg.det(np.array([q - p, d, e])))) <= tol * math.sqrt(nn)
+
+
+def check_lens_request(samples: LineSamples, K: Intrinsics, free_k: tuple[str, ...], undistorted: np.ndarray,
+                       undistorted_points: np.ndarray) -> None:
+    """Image points K's lens cannot map back, and distortion requests the samples cannot answer.
+
+    ``undistorted`` (S, 2), ``undistorted_points`` (M, 2): the samples and the point pairs' image points through
+    K's lens (NaN where it has no pinhole point). InvalidInputError for one beyond the fold (when the lens is
+    given); DegenerateConfigurationError when distortion is estimated from lines that are all two-point chords,
+    or from too few samples off the image centre (see :data:`OFF_CENTRE`).
+    """
+    if not free_k:
+        bad = ~np.isfinite(undistorted).all(axis=1)
+        if bad.any():
+            j = int(np.argmax(bad))
+            raise InvalidInputError(
+                f"{int(bad.sum())} image sample(s) lie where the distortion {K.distortion} has no pinhole point "
+                f"(beyond the radius where it folds; first: line {int(samples.line[j])}, point "
+                f"{tuple(samples.uv[j].tolist())})")
+        if not np.isfinite(undistorted_points).all():
+            raise InvalidInputError(f"point pairs lie where the distortion {K.distortion} has no pinhole point "
+                                    "(beyond the radius where it folds)")
+        return
+    curved = samples.counts >= 3
+    if not curved.any():
+        raise DegenerateConfigurationError(
+            f"estimating the distortion needs lines with 3 or more image points along the edge (their bow shows "
+            f"the lens); all {samples.n} lines are two-point chords")
+    uv = samples.uv[curved[samples.line]]
+    r = np.hypot((uv[:, 0] - K.cx) / K.fx, (uv[:, 1] - K.cy) / K.fy)
+    off = int(np.count_nonzero(r >= OFF_CENTRE * corner_radius(K)))
+    need = OFF_CENTRE_SAMPLES * len(free_k)
+    if off < need:
+        raise DegenerateConfigurationError(
+            f"too few samples off the image centre to estimate the distortion ({' and '.join(free_k)}): {off} of the "
+            f"samples on lines with 3 or more points lie farther than {OFF_CENTRE:g} of the way to the corners, "
+            f"{need} are needed")
+
+
+#: a sample is "off the centre" beyond this fraction of the distance from the principal point to the corner
+OFF_CENTRE = 0.3
+#: samples off the centre needed per estimated coefficient
+OFF_CENTRE_SAMPLES = 6

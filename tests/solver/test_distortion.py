@@ -52,6 +52,7 @@ def test_undistort_inverts_distort_over_the_whole_frame(k, f):
 
 
 def test_fold_radius_is_where_the_radius_map_stops_increasing():
+    """max_monotonic_radius: where ρ L(ρ²) first stops increasing; max_distorted_radius: its value there."""
     for k in [(-0.3, 0.0, 0.0), (0.1, -0.2, 0.0), (-0.1, 0.002, 0.0), (0.0, -0.1, 0.0), (-0.27, 0.02, -0.1),
               (0.2, 0.1, 0.0), (-0.1, 0.01, 0.0), (-0.27, 0.0177, 0.0935)]:
         rho_f = max_monotonic_radius(k)
@@ -66,15 +67,21 @@ def test_fold_radius_is_where_the_radius_map_stops_increasing():
 
 
 def test_folding_coefficients_are_refused_naming_the_radius():
-    with pytest.raises(InvalidInputError, match=r"folds the image over at the normalised radius 0\.65"):
-        Intrinsics(width=1280, height=960, fx=967.74, distortion=(-0.35, 0.0, 0.0))
+    # k1 = −0.6 alone: the radius map turns back at ρ = 1/√1.8 = 0.745, inside the frame (corner at 0.827)
+    with pytest.raises(InvalidInputError, match=r"folds the image over at the normalised radius 0\.745"):
+        Intrinsics(width=1280, height=960, fx=967.74, distortion=(-0.6, 0.0, 0.0))
     with pytest.raises(InvalidInputError, match="px from the principal point"):
-        Intrinsics(width=1280, height=960, fx=967.74).with_distortion((0.1, -0.5))
+        Intrinsics(width=1280, height=960, fx=967.74).with_distortion((0.1, -0.8))
     # the same lens with a longer focal length (a smaller normalised frame) does not fold
-    K = Intrinsics(width=1280, height=960, fx=1300.0, distortion=(-0.35,))
-    assert K.distortion == (-0.35, 0.0, 0.0) and corner_radius(K) < max_distorted_radius(K.distortion)
+    K = Intrinsics(width=1280, height=960, fx=1300.0, distortion=(-0.6,))
+    assert K.distortion == (-0.6, 0.0, 0.0) and corner_radius(K) < max_monotonic_radius(K.distortion)
     check_distortion(K)
-    # beyond the fold nothing maps back: NaN, not a point on the wrong branch
+    # k1 = −0.35 is valid on the paper's camera (its fold at ρ = 0.976 lies beyond the corner, 0.827), but the fold
+    # reaches only the photo radius 0.65: photo pixels beyond it have no pinhole point (NaN, not the wrong branch)
+    K = Intrinsics(width=1280, height=960, fx=967.74, distortion=(-0.35,))
+    assert math.isclose(max_distorted_radius(K.distortion), 2 / 3 / math.sqrt(1.05))
+    und = undistort(K, np.array([[640.0 + 967.74 * 0.64, 480.0], [640.0 + 967.74 * 0.66, 480.0], [0.0, 0.0]]))
+    assert np.isfinite(und[0]).all() and np.isnan(und[1:]).all()
     assert np.isnan(undistort_normalised(np.array([[0.7, 0.0]]), (-0.35, 0, 0))).all()
 
 
@@ -96,7 +103,7 @@ def test_intrinsics_distortion_helpers():
     assert K.to_dict()["distortion"] == {"model": "polynomial", "k1": 0.0, "k2": 0.0, "k3": 0.0}
     # a focal length that makes the frame fold is refused too
     with pytest.raises(InvalidInputError):
-        Intrinsics(width=1280, height=960, fx=1300.0, distortion=(-0.35,)).with_focal(900.0)
+        Intrinsics(width=1280, height=960, fx=1300.0, distortion=(-0.6,)).with_focal(900.0)
 
 
 def test_project_points_goes_through_the_distortion():

@@ -84,7 +84,7 @@ def test_trim_drops_the_worst_fitting_pairs():
     rng = np.random.default_rng(41)
     for _ in range(10):
         pb = random_problem(rng, 10, 0.5, "general", outlier_ratio=0.2, partial=False)
-        D = SolveData.from_pairs(*check_inputs(pb.lines_2d, pb.lines_3d, pb.K, None, None), pb.K)
+        D = SolveData.from_pairs(*check_inputs(pb.lines_2d, pb.lines_3d, pb.K, None, None)[:4], pb.K)
         out = trim(D, pb.R, pb.t, pb.K, 4.0, False, SolveOptions())
         assert out is not None and out.source == "trimmed"
         inl, R = out.line_inliers, out.fit.R
