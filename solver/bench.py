@@ -11,6 +11,9 @@ Rows (synthetic protocol of :mod:`solver.synthetic`, ≥ 200 scenes per row by d
 - ``estimate_focal`` n = 12: median focal error vs the ML optimum with the focal free (also with 25 % wrong
   pairs, general and facade scenes: how often the answer is the ML optimum of the true inliers);
 - the seed paper's Table 2 starts: default method and ``method="seed"`` (success, iterations, time);
+- lens distortion (:mod:`solver.bench_lens`): k1 and k1 k2 known, estimated, estimated with the focal length, and
+  ignored, against the ML optimum of the same scenes;
+- the real chessboard photos (:mod:`solver.bench_real`): rotation error against OpenCV's pose per photo;
 - speed vs PoseLib's ``estimate_absolute_pose_pnpl`` (if installed; lines only, ``max_epipolar_error`` 4 px):
   each method solves all scenes in its own loop, in 5 rounds of rotated order; its figure is the median over the
   scenes of its best round.
@@ -26,6 +29,8 @@ import time
 import numpy as np
 
 from . import SolveOptions, solve_pose
+from .bench_lens import lens_rows
+from .bench_real import real_rows
 from .geometry import (
     camera_center,
     image_lines,
@@ -296,7 +301,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenes", type=int, default=200, help="scenes per row (default 200)")
     ap.add_argument("--seed-scenes", type=int, default=10, help="scenes per Table 2 row for method='seed' "
                     "(each runs up to 20,000 Gauss-Newton iterations, ~3 s)")
-    ap.add_argument("--only", default="accuracy,coplanar,outliers,focal,table2,speed")
+    ap.add_argument("--only", default="accuracy,coplanar,outliers,focal,table2,speed,lens,real")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(2024)
     only = set(args.only.split(","))
@@ -314,6 +319,10 @@ def main(argv=None) -> int:
         table2_rows(args.scenes, min(args.seed_scenes, args.scenes), rng, out)
     if "speed" in only:
         speed_rows(args.scenes, rng, out)
+    if "lens" in only:
+        lens_rows(args.scenes, np.random.default_rng(2025), out)
+    if "real" in only:
+        real_rows(out)
     return 0
 
 
