@@ -4,10 +4,11 @@ same scenes in the same run.
 Scenes (:mod:`solver.synthetic`): the paper's camera (1280×960 px, f = 967.74 px) with a lens k1 ~ U[−0.35, 0.25]
 (and k2 ~ U[−0.1, 0.1] in the k1 k2 rows; coefficients that fold the frame are drawn again), 8–30 general lines
 with 5–20 image points each along the visible part of each curved edge, σ ~ U[0.5, 1] px of noise on every
-point. The same scenes are solved with the lens known, with its coefficients estimated (and the focal length
-too, from a start off by up to ±30 %), and with the distortion ignored (today's pinhole solve of the two-point
-lines from each edge's first to last point). The ML optimum is the same cost (every point against its projected
-line, through the lens) refined from the TRUE camera, with the same parameters free.
+point. The same scenes are solved with the lens known (the focal length known, or estimated from a start off by
+up to ±30 %), with its coefficients estimated (the focal length known or estimated too), and with the distortion
+ignored (today's pinhole solve of the two-point lines from each edge's first to last point).
+The ML optimum is the same cost (every point against its projected line, through the lens) refined from the TRUE
+camera, with the same parameters free.
 """
 
 from __future__ import annotations
@@ -44,6 +45,24 @@ def _ml(pb, free: tuple[str, ...]):
                                LMOptions(max_iterations=100, decrease_tol=1e-15)).x
 
 
+def _focal_start(rng, K):
+    """K (with its lens) at a focal length off by up to ±30 %, drawn again where K's lens would fold the frame
+    at it (the coefficients are those of the true focal length; a shorter one widens the normalised frame)."""
+    while True:
+        try:
+            return K.with_focal(K.fx * rng.uniform(0.7, 1.3))
+        except InvalidInputError:
+            continue
+
+
+def _start(K_true, starts, est, focal: bool):
+    """The intrinsics a row hands the solver: a focal start when the focal length is free, the true lens unless
+    it is estimated."""
+    if not focal:
+        return K_true.pinhole if est else K_true
+    return starts[0] if est else starts[1]
+
+
 class _Row:
     """The figures of one row over its scenes."""
 
@@ -72,7 +91,8 @@ class _Row:
 
 
 #: (label, lens estimated, focal estimated) of the rows on each kind of lens
-ROWS = (("known", None, False), ("estimated", "est", False), ("estimated with the focal", "est", True))
+ROWS = (("known", None, False), ("known, focal estimated", None, True), ("estimated", "est", False),
+        ("estimated with the focal", "est", True))
 
 
 def lens_rows(scenes: int, rng, out) -> None:
@@ -82,12 +102,12 @@ def lens_rows(scenes: int, rng, out) -> None:
     out(f"{'case':<30} {'ours':>9} {'ML':>9} {'ratio':>7}  {'success ours / ML':<19} {'ms':>6}")
     for lens in ("k1", "k1k2"):
         pbs = [_scene(rng, lens == "k1k2") for _ in range(scenes)]
-        starts = [pb.K.pinhole.with_focal(pb.K.fx * rng.uniform(0.7, 1.3)) for pb in pbs]
+        starts = [(_focal_start(rng, pb.K.pinhole), _focal_start(rng, pb.K)) for pb in pbs]
         for label, est, focal in ROWS:
             free = (("f",) if focal else ()) + ((("k1",) if lens == "k1" else ("k1", "k2")) if est else ())
             row = _Row()
             for pb, K0 in zip(pbs, starts):
-                K = (K0 if focal else pb.K.pinhole) if est else pb.K
+                K = _start(pb.K, K0, est, focal)
                 t0 = time.perf_counter()
                 res = solve_pose(pb.samples_2d, pb.lines_3d, K, estimate_focal=focal,
                                  estimate_distortion=lens if est else None)

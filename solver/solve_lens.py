@@ -79,7 +79,8 @@ def solve_lens(C: Checked, K: Intrinsics, thr: float, initial, robust: bool, est
     estimated ones)."""
     samples = C.samples if C.samples is not None else LineSamples.from_endpoints(C.lines_2d)
     pairs = _Pairs(samples, C.lines_3d, C.points_2d, C.points_3d)
-    check_lens_request(samples, K, free_k, undistort(K, samples.uv), undistort(K, pairs.points_2d))
+    check_lens_request(samples, K, free_k, undistort(K, samples.uv), undistort(K, pairs.points_2d),
+                       focal_free=estimate_focal)
     free = (("f",) if estimate_focal else ()) + free_k
     K0 = K
     if "k1" in free_k:
@@ -87,14 +88,26 @@ def solve_lens(C: Checked, K: Intrinsics, thr: float, initial, robust: bool, est
     return _result(pairs, _from_start_lens(pairs, K0, thr, initial, robust, free, opts), free)
 
 
+def _chord_lens(pairs: _Pairs, K0: Intrinsics, free: tuple[str, ...]) -> Intrinsics:
+    """The lens that undistorts the image points for the pinhole starts of step 2: K0, or when the focal length
+    is free and K0's lens (whose coefficients hold at the true focal length, not at its start) has no pinhole
+    point for some of them, the plumb-line k1 at the start focal length, else no lens."""
+    candidates = [K0]
+    if "f" in free:
+        candidates += [K0.pinhole.with_distortion((plumb_line_k1(pairs.samples, K0.pinhole), 0.0, 0.0)), K0.pinhole]
+    for lens in candidates:
+        if np.isfinite(undistort(lens, pairs.samples.uv)).all() and np.isfinite(undistort(lens, pairs.points_2d)).all():
+            return lens
+    raise InvalidInputError(f"an image point lies where the start lens {K0.distortion} has no pinhole point "
+                            "(beyond the radius where it folds)")
+
+
 def _from_start_lens(pairs: _Pairs, K0: Intrinsics, thr: float, initial, robust: bool, free: tuple[str, ...],
                      opts: SolveOptions) -> _Fit:
     """Steps 2 and 3 from the start lens K0."""
-    und = pairs.samples.with_uv(undistort(K0, pairs.samples.uv))
-    p2 = undistort(K0, pairs.points_2d)
-    if not (np.isfinite(und.uv).all() and np.isfinite(p2).all()):
-        raise InvalidInputError(f"an image point lies where the start lens {K0.distortion} has no pinhole point "
-                                "(beyond the radius where it folds)")
+    lens = _chord_lens(pairs, K0, free)
+    und = pairs.samples.with_uv(undistort(lens, pairs.samples.uv))
+    p2 = undistort(lens, pairs.points_2d)
     D = SolveData.from_pairs(und.chords(), pairs.lines_3d, p2, pairs.points_3d, K0.pinhole, samples=und)
     check_degenerate(D)
     sol = pinhole_solution(D, thr, initial, robust, "f" in free, opts)

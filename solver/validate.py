@@ -261,14 +261,17 @@ def _may_meet(p: np.ndarray, d: np.ndarray, q: np.ndarray, e: np.ndarray, tol: f
 
 
 def check_lens_request(samples: LineSamples, K: Intrinsics, free_k: tuple[str, ...], undistorted: np.ndarray,
-                       undistorted_points: np.ndarray) -> None:
+                       undistorted_points: np.ndarray, focal_free: bool = False) -> None:
     """Image points K's lens cannot map back, and distortion requests the samples cannot answer.
 
     ``undistorted`` (S, 2), ``undistorted_points`` (M, 2): the samples and the point pairs' image points through
-    K's lens (NaN where it has no pinhole point). InvalidInputError for one beyond the fold (when the lens is
-    given); DegenerateConfigurationError when distortion is estimated from lines that are all two-point chords,
-    or from too few samples off the image centre (see :data:`OFF_CENTRE`).
+    K's lens (NaN where it has no pinhole point). InvalidInputError for one beyond the fold (when the lens and
+    the focal length are given: with the focal length free, K's is only the start);
+    DegenerateConfigurationError when distortion is estimated from lines that are all two-point chords, or from
+    too few samples off the image centre (see :data:`OFF_CENTRE`).
     """
+    if not free_k and focal_free:
+        return
     if not free_k:
         bad = ~np.isfinite(undistorted).all(axis=1)
         if bad.any():
