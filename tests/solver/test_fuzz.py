@@ -359,3 +359,148 @@ def test_cli_process_exits_2_with_one_line(tmp_path):
                            capture_output=True, text=True, timeout=120)
         _assert_clean_exit(r.returncode, r.stderr, name)
         assert r.returncode == 2, r.stderr
+
+
+# ------------------------------------------------------------------------------- lens distortion and samples
+
+LENS_CALLS = 600
+
+
+def _lens_bases(rng, count: int = 12) -> list:
+    """Scenes seen through a lens, with 3–12 image points per line, some with point pairs or wrong pairs."""
+    out = []
+    for i in range(count):
+        k = ((-0.3, 0.0, 0.0), (0.2, 0.0, 0.0), (-0.25, 0.05, 0.0), (-0.1, 0.0, 0.01))[i % 4]
+        out.append(random_problem(rng, 8, float(i % 2), ("general", "coplanar")[i % 2], distortion=k,
+                                  samples=(3, 12), n_points=4 if i % 3 == 0 else 0,
+                                  outlier_ratio=0.25 if i % 5 == 0 else 0.0))
+    return out
+
+
+def _hostile_samples(rng, samples: list) -> object:
+    """The per-line image points broken in one random way: one line's points mutated, emptied, cut to one,
+    ragged, junk, or the whole list replaced."""
+    s = [np.array(a, copy=True) for a in samples]
+    kind = int(rng.integers(9))
+    i = int(rng.integers(len(s)))
+    if kind == 0:
+        s[i] = _mutate_array(s[i], rng)
+    elif kind == 1:
+        s[i] = s[i][: int(rng.integers(0, 2))]                     # no point, or a single one
+    elif kind == 2:
+        s[i] = s[i].tolist() + [[1.0]]                             # ragged
+    elif kind == 3:
+        s[i] = _junk(rng)
+    elif kind == 4:
+        s = s[: int(rng.integers(0, len(s)))]                      # fewer lines than world lines
+    elif kind == 5:
+        s[i] = np.repeat(s[i][:1], len(s[i]), axis=0)              # every point the same
+    elif kind == 6:
+        return tuple(a.tolist() for a in s)                        # nested lists (valid)
+    elif kind == 7:
+        return _mutate_array(np.concatenate(s), rng)               # one flat array of every point
+    else:
+        s[i] = s[i] * 10.0 ** rng.uniform(-300, 300)
+    return s
+
+
+def _hostile_lens(rng, pb):
+    """K with hostile distortion coefficients (or K's own lens, or none)."""
+    junk = [(np.nan,), (0.0, np.inf), (1, 2, 3, 4), "k1", (-0.6,), (0.1, -0.8), (1e300,), (-1e-300,), None, (),
+            np.array([0.1, 0.0, 0.0]), ({"k1": 0.1},), (True,), (-0.34, 0.0, 0.0), (0.0, 0.0, -0.05)]
+    try:
+        return pb.K.with_distortion(junk[int(rng.integers(len(junk)))])
+    except SolverError:
+        return pb.K.pinhole
+
+
+def _hostile_lens_call(rng, bases):
+    pb = bases[int(rng.integers(len(bases)))]
+    lines = pb.samples_2d if rng.random() < 0.5 else _hostile_samples(rng, pb.samples_2d)
+    K = pb.K if rng.random() < 0.4 else (pb.K.pinhole if rng.random() < 0.5 else _hostile_lens(rng, pb))
+    if rng.random() < 0.15:
+        K = pb.K.with_focal(pb.K.fx * rng.uniform(0.5, 2.0)) if rng.random() < 0.5 else _junk(rng)
+    kw = {"options": LEAN}
+    if rng.random() < 0.7:
+        choices = ["k1", "k1k2", None, np.str_("k1")] if rng.random() < 0.85 else ["k2", "K1", 1, ("k1",), "", b"k1"]
+        kw["estimate_distortion"] = choices[int(rng.integers(len(choices)))]
+    for flag in ("robust", "estimate_focal"):
+        if rng.random() < 0.3:
+            kw[flag] = bool(rng.random() < 0.5)
+    if len(pb.points_2d) and rng.random() < 0.5:
+        kw["points_2d"] = pb.points_2d if rng.random() < 0.7 else _mutate_array(pb.points_2d, rng)
+        kw["points_3d"] = pb.points_3d
+    if rng.random() < 0.1:
+        kw["method"] = "seed"
+        kw["initial"] = (pb.R, pb.t)
+    l3 = pb.lines_3d if rng.random() < 0.85 else _mutate_array(pb.lines_3d, rng)
+    return [lines, l3, K], kw
+
+
+def test_lens_requests_raise_only_solver_errors():
+    rng = np.random.default_rng(20261215)
+    bases = _lens_bases(rng)
+    solved = failed = 0
+    for i in range(LENS_CALLS):
+        try:
+            args, kw = _hostile_lens_call(rng, bases)
+        except SolverError:
+            failed += 1
+            continue
+        try:
+            with watchdog(20.0, lambda i=i, args=args, kw=kw: f"lens call {i}: {args!r:.300} {kw!r:.300}"), \
+                    np.errstate(all="ignore"):
+                res = solve_pose(*args, **kw)
+        except SolverError:
+            failed += 1
+            continue
+        except Exception as exc:
+            pytest.fail(f"lens call {i} raised {type(exc).__name__}: {exc}\n args={args!r:.600}\n kw={kw!r:.600}")
+        _assert_finite(res)
+        assert all(np.isfinite(res.intrinsics.distortion))
+        if res.std["distortion"] is not None:
+            assert res.std["distortion"].shape == (3,)
+        solved += 1
+    assert solved > LENS_CALLS // 10 and failed > LENS_CALLS // 10, (solved, failed)
+
+
+def _break_lens_entries(rng, d: dict) -> None:
+    """Break the distortion or one pair's image points of a linepose-pairs/2 dict (in place)."""
+    junk = [None, "x", -1, 1.5, 10 ** 400, 1e308, True, [], {}, [[1]], "NaN", [None], -0.9]
+    pick = junk[int(rng.integers(len(junk)))]
+    kind = int(rng.integers(6))
+    dist = d.setdefault("intrinsics", {"fx": 967.74}).setdefault("distortion", {"model": "polynomial", "k1": -0.1})
+    if kind == 0:
+        dist[str(rng.choice(["model", "k1", "k2", "k3", "k4"]))] = pick
+    elif kind == 1:
+        d["intrinsics"]["distortion"] = pick
+    elif kind == 2:
+        dist.update({"k1": -0.6, "k2": 0.0, "k3": 0.0})                       # folds the frame
+    elif kind == 3 and d["pairs"]:
+        d["pairs"][int(rng.integers(len(d["pairs"])))]["image"] = [[1.0, 2.0]] * int(rng.integers(0, 2))
+    elif kind == 4 and d["pairs"]:
+        d["pairs"][0]["image"] = d["pairs"][0]["image"] + [pick]
+    else:
+        d["format"] = str(rng.choice(["linepose-pairs/1", "linepose-pairs/3", "linepose-pairs/2 "]))
+
+
+def test_cli_on_malformed_lens_files_exits_0_or_2_with_one_line(tmp_path):
+    rng = np.random.default_rng(8)
+    bases = _lens_bases(rng, 4)
+    for i in range(120):
+        pb = bases[i % len(bases)]
+        d = pairs_to_dict(PairsFile(pb.K.width, pb.K.height, pb.lines_2d, pb.lines_3d,
+                                    pb.K if rng.random() < 0.7 else pb.K.pinhole, "photo.jpg",
+                                    samples_2d=pb.samples_2d))
+        if rng.random() < 0.8:
+            _break_lens_entries(rng, d)
+        p = tmp_path / f"lens{i}.json"
+        p.write_text(json.dumps(d, allow_nan=True))
+        flags = [[], ["--estimate-distortion", str(rng.choice(["k1", "k1k2", "k9", "", "K1"]))],
+                 ["--distortion", str(rng.choice(["-0.2", "abc", "-0.6", "0.1,0.2,0.3,0.4", "nan", "1e999", ",",
+                                                  "-0.1,0.01", "0x1"]))],
+                 ["--estimate-focal", "--estimate-distortion", "k1"]][int(rng.integers(4))]
+        argv = ["solve", str(p), *flags]
+        with watchdog(20.0, lambda argv=argv: f"{argv}"):
+            code, err = _run_cli(argv)
+        _assert_clean_exit(code, err, argv)

@@ -93,3 +93,28 @@ def test_with_distortion_the_residual_is_the_distance_to_the_curve_to_first_orde
             assert abs(abs(r[0]) - dist) < 0.02 * dist * dist + 1e-9, (dist, r)
     # and the undistorted sample lies on the pinhole line exactly when r = 0
     assert np.allclose(distort(K, undistort(K, P)), P)
+
+
+def test_a_pinhole_solve_never_reaches_the_sample_rows(monkeypatch):
+    """Two-point lines on a camera without distortion, none asked for: today's pinhole method, untouched."""
+    from solver import solve_lens as lens_module
+    from solver import solve_pose
+
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("the pinhole path reached the lens path")
+
+    monkeypatch.setattr(SampleRows, "__init__", refuse)
+    monkeypatch.setattr(PointRows, "__init__", refuse)
+    monkeypatch.setattr(lens_module, "solve_lens", refuse)
+    rng = np.random.default_rng(12)
+    pb = random_problem(rng, 12, 1.0, "general", n_points=3)
+    for kw in ({}, {"estimate_focal": True}, {"points_2d": pb.points_2d, "points_3d": pb.points_3d}):
+        res = solve_pose(pb.lines_2d, pb.lines_3d, pb.K, **kw)
+        assert res.std["distortion"] is None and not res.intrinsics.has_distortion
+    res = solve_pose(list(pb.lines_2d), pb.lines_3d, pb.K)        # a sequence of (2, 2) arrays: the same path
+    assert res.std["distortion"] is None
+    wrong = random_problem(rng, 20, 1.0, "general", outlier_ratio=0.3)
+    assert solve_pose(wrong.lines_2d, wrong.lines_3d, wrong.K).inliers.sum() < 20
+    # and the same lines with a lens do reach it
+    with pytest.raises(AssertionError, match="lens path"):
+        solve_pose(pb.lines_2d, pb.lines_3d, pb.K.with_distortion((-0.1, 0.0, 0.0)))
