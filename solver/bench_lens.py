@@ -98,7 +98,7 @@ ROWS = (("known", None, False), ("known, focal estimated", None, True), ("estima
 def lens_rows(scenes: int, rng, out) -> None:
     out("\n## Lens distortion: 8–30 lines, 5–20 points each, σ 0.5–1 px, k1 ∈ [−0.35, 0.25] (k2 ∈ [−0.1, 0.1])")
     out("   rotation error (deg) ours vs the ML optimum (the same cost refined from the truth, the same parameters "
-        "free); success = error < 1°; 'k1 err' / 'f err': ours / ML")
+        "free); success = error < 1°; 'k1 err' / 'f err': ours / ML; target: ratio ≤ 1.02, success as ML")
     out(f"{'case':<30} {'ours':>9} {'ML':>9} {'ratio':>7}  {'success ours / ML':<19} {'ms':>6}")
     for lens in ("k1", "k1k2"):
         pbs = [_scene(rng, lens == "k1k2") for _ in range(scenes)]
