@@ -139,22 +139,22 @@ def undistort_radius(rd: np.ndarray, k) -> np.ndarray:
 
 def distort(K: Intrinsics, uv: np.ndarray) -> np.ndarray:
     """Pinhole pixels (..., 2) -> the photo's (distorted) pixels (..., 2) through K's distortion."""
-    uv = np.asarray(uv, dtype=float)
-    if not K.has_distortion:
-        return uv.copy()
-    xn = np.stack([(uv[..., 0] - K.cx) / K.fx, (uv[..., 1] - K.cy) / K.fy], axis=-1)
-    xd = distort_normalised(xn, K.distortion)
-    return np.stack([K.cx + K.fx * xd[..., 0], K.cy + K.fy * xd[..., 1]], axis=-1)
+    return _in_pixels(K, uv, distort_normalised)
 
 
 def undistort(K: Intrinsics, uv: np.ndarray) -> np.ndarray:
     """The photo's (distorted) pixels (..., 2) -> pinhole pixels (..., 2); NaN where no pinhole point maps there."""
+    return _in_pixels(K, uv, undistort_normalised)
+
+
+def _in_pixels(K: Intrinsics, uv: np.ndarray, mapping) -> np.ndarray:
+    """``mapping`` (normalised (..., 2), k) -> normalised (..., 2) applied to the pixels uv (..., 2) of K."""
     uv = np.asarray(uv, dtype=float)
     if not K.has_distortion:
         return uv.copy()
-    xd = np.stack([(uv[..., 0] - K.cx) / K.fx, (uv[..., 1] - K.cy) / K.fy], axis=-1)
-    xn = undistort_normalised(xd, K.distortion)
-    return np.stack([K.cx + K.fx * xn[..., 0], K.cy + K.fy * xn[..., 1]], axis=-1)
+    x = np.stack([(uv[..., 0] - K.cx) / K.fx, (uv[..., 1] - K.cy) / K.fy], axis=-1)
+    y = mapping(x, K.distortion)
+    return np.stack([K.cx + K.fx * y[..., 0], K.cy + K.fy * y[..., 1]], axis=-1)
 
 
 def corner_radius(K: Intrinsics) -> float:

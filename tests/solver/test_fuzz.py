@@ -224,13 +224,13 @@ def _assert_finite(res):
     assert np.isfinite(res.rms_px) and np.isfinite(res.intrinsics.fx)
 
 
-def test_solve_pose_raises_only_solver_errors():
-    rng = np.random.default_rng(20240611)
-    bases = _base_problems(rng)
+def _fuzz_solve_pose(rng, calls: int, make_call, check) -> None:
+    """``calls`` calls of solve_pose with the (args, kwargs) of ``make_call(rng)``: each returns a finite camera
+    (then ``check(res)``) or raises a SolverError; both kinds happen often."""
     solved = failed = 0
-    for i in range(CALLS):
+    for i in range(calls):
         try:
-            args, kw = _hostile_call(rng, bases)
+            args, kw = make_call(rng)
         except SolverError:       # an invalid SolveOptions / Intrinsics is refused when it is made
             failed += 1
             continue
@@ -244,8 +244,15 @@ def test_solve_pose_raises_only_solver_errors():
         except Exception as exc:  # the point of the test: report which input escaped
             pytest.fail(f"call {i} raised {type(exc).__name__}: {exc}\n args={args!r:.600}\n kw={kw!r:.600}")
         _assert_finite(res)
+        check(res)
         solved += 1
-    assert solved > CALLS // 10 and failed > CALLS // 10, (solved, failed)   # both kinds were exercised
+    assert solved > calls // 10 and failed > calls // 10, (solved, failed)   # both kinds were exercised
+
+
+def test_solve_pose_raises_only_solver_errors():
+    rng = np.random.default_rng(20240611)
+    bases = _base_problems(rng)
+    _fuzz_solve_pose(rng, CALLS, lambda r: _hostile_call(r, bases), lambda res: None)
 
 
 # ---------------------------------------------------------------------------------------------------- the CLI
@@ -437,31 +444,16 @@ def _hostile_lens_call(rng, bases):
     return [lines, l3, K], kw
 
 
+def _check_lens_result(res) -> None:
+    assert all(np.isfinite(res.intrinsics.distortion))
+    if res.std["distortion"] is not None:
+        assert res.std["distortion"].shape == (3,)
+
+
 def test_lens_requests_raise_only_solver_errors():
     rng = np.random.default_rng(20261215)
     bases = _lens_bases(rng)
-    solved = failed = 0
-    for i in range(LENS_CALLS):
-        try:
-            args, kw = _hostile_lens_call(rng, bases)
-        except SolverError:
-            failed += 1
-            continue
-        try:
-            with watchdog(20.0, lambda i=i, args=args, kw=kw: f"lens call {i}: {args!r:.300} {kw!r:.300}"), \
-                    np.errstate(all="ignore"):
-                res = solve_pose(*args, **kw)
-        except SolverError:
-            failed += 1
-            continue
-        except Exception as exc:
-            pytest.fail(f"lens call {i} raised {type(exc).__name__}: {exc}\n args={args!r:.600}\n kw={kw!r:.600}")
-        _assert_finite(res)
-        assert all(np.isfinite(res.intrinsics.distortion))
-        if res.std["distortion"] is not None:
-            assert res.std["distortion"].shape == (3,)
-        solved += 1
-    assert solved > LENS_CALLS // 10 and failed > LENS_CALLS // 10, (solved, failed)
+    _fuzz_solve_pose(rng, LENS_CALLS, lambda r: _hostile_lens_call(r, bases), _check_lens_result)
 
 
 def _break_lens_entries(rng, d: dict) -> None:
