@@ -5,8 +5,6 @@ Every operator is one undo step; bad input is a report in the status bar and cha
 functions check first).
 """
 
-import itertools
-
 import bpy
 from bpy.props import BoolProperty, FloatVectorProperty, IntProperty
 
@@ -49,6 +47,13 @@ def _view_region(context, photo):
     return None
 
 
+def _resumed(first, steps):
+    """The job ``steps`` whose first Progress ``first`` was already taken, with its result (which
+    ``itertools.chain`` would drop)."""
+    yield first
+    return (yield from steps)
+
+
 class LINEPOSE_OT_detect_lines(bpy.types.Operator):
     """Find the straight edges of the active photo (or of a region of it); they show as a dim overlay"""
 
@@ -81,7 +86,7 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
         except USER_ERRORS as exc:
             return report_error(self, exc)
         name, done = photo.name, LINEPOSE_OT_detect_lines._store  # (the operator is gone when the job ends)
-        progress.start("Detect Lines", itertools.chain([first], steps), lambda D: done(name, D))
+        progress.start("Detect Lines", _resumed(first, steps), lambda D: done(name, D))
         return {'FINISHED'}
 
     @staticmethod

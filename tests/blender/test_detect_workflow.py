@@ -167,3 +167,14 @@ def test_detect_lines_as_a_job_says_its_steps_and_a_cancel_changes_nothing(hl, s
     whole = jobs.run_inline(det.detect_lines_steps(photo, store=False))
     assert [tuple(d.p1) for d in photo.detections] == kept          # store=False leaves them
     assert np.array_equal(whole.p1, hl.detect_lines(photo).p1)
+    # the operator's job: its first step taken in invoke (the checks), the rest run by the UI; its end stores
+    op = importlib.import_module(linepose.__name__ + ".linepose_addon.operators.detect")
+    steps = det.detect_lines_steps(photo, region=(0, 0, 900, 700), store=False)
+    D = jobs.run_inline(op._resumed(next(steps), steps))
+    assert np.array_equal(D.p1, plain.p1)
+    photo.detections.clear()
+    kind, message = op.LINEPOSE_OT_detect_lines._store(photo.name, D)
+    assert kind == {'INFO'} and message.startswith(f"Detected {len(plain)} straight edges")
+    assert len(photo.detections) == len(plain)
+    kind, message = op.LINEPOSE_OT_detect_lines._store("no such photo", D)
+    assert kind == {'WARNING'} and "is gone" in message and len(photo.detections) == len(plain)
