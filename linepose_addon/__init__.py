@@ -24,6 +24,7 @@ MODULES = (
     "operators.io",
     "operators.texture",
     "operators.detect",
+    "operators.detect_box",
     "operators.progress",
     "overlay",
     "overlay.detections",

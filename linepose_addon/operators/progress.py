@@ -163,11 +163,11 @@ class LINEPOSE_OT_run_job(bpy.types.Operator):
         if getattr(self, "_timer", None) is not None:
             context.window_manager.event_timer_remove(self._timer)
             self._timer = None
-        _restore_status_bar(context.workspace)
+        restore_status_bar(context.workspace)
         return result
 
 
-def _restore_status_bar(workspace):
+def restore_status_bar(workspace):
     """The line tool's keys if it runs, else Blender's own status bar."""
     from .draw import draw_status_bar as tool_status
 

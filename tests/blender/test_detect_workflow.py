@@ -178,3 +178,23 @@ def test_detect_lines_as_a_job_says_its_steps_and_a_cancel_changes_nothing(hl, s
     assert len(photo.detections) == len(plain)
     kind, message = op.LINEPOSE_OT_detect_lines._store("no such photo", D)
     assert kind == {'WARNING'} and "is gone" in message and len(photo.detections) == len(plain)
+
+
+def test_detect_in_box_region_and_its_poll(hl, sample, linepose):
+    """Detect in Box: the dragged box becomes a photo region clipped to the photo (a thin or outside box is none);
+    without an Image Editor showing the photo the button is disabled and says why. (The drag itself runs in a
+    real window: tests/gui/test_gui_detect.py.)"""
+    import importlib
+
+    box = importlib.import_module(linepose.__name__ + ".linepose_addon.operators.detect_box")
+    size = (1280, 960)
+    assert box.box_region((800.4, 600.0), (300.0, 200.5), size) == (300.0, 200.5, 800.4, 600.0)
+    assert box.box_region((-50, -20), (100, 2000), size) == (0.0, 0.0, 100.0, 960.0)
+    assert box.box_region((10, 10), (11.5, 500), size) is None                 # thinner than 3 px
+    assert box.box_region((1300, 10), (1400, 500), size) is None               # right of the photo
+    _photo_with_pairs(hl, sample)
+    before = len(bpy.context.scene.linepose.photos[0].detections)
+    assert not bpy.ops.linepose.detect_lines_box.poll()
+    with pytest.raises(RuntimeError, match="Show the photo in an Image Editor"):
+        bpy.ops.linepose.detect_lines_box('INVOKE_DEFAULT')
+    assert len(bpy.context.scene.linepose.photos[0].detections) == before

@@ -6,9 +6,10 @@
 Installs the extension zip, appends the sample model, adds the sample photo and starts the line tool; draws 4
 lines with REAL mouse drags near 4 edges of the photo (a person's drawing: inside the visible piece, a pixel or
 two off) and pairs each with its model edge (the world line of the sample's pairs file, as picking the edge in
-Edit Mode would give); then Solve, Detect Lines, Suggest Pairs, Reject one suggestion, Accept All, Solve, undo
-and redo the Accept, and a REAL click on a detected edge that is not yet a line (it becomes a 2D line). A
-screenshot after each step goes to OUTDIR; OUTDIR/result.json holds the figures; prints "GUI-DETECT-DONE".
+Edit Mode would give); then Solve, Detect in Box (a REAL drag of the box), Detect Lines, Suggest Pairs, Reject
+one suggestion, Accept All, Solve, undo and redo the Accept, and a REAL click on a detected edge that is not yet
+a line (it becomes a 2D line). A screenshot after each step goes to OUTDIR; OUTDIR/result.json holds the
+figures; prints "GUI-DETECT-DONE".
 """
 
 import importlib.util
@@ -133,6 +134,29 @@ def step_solve():
     RESULT.setdefault("solves", []).append({"pairs": len(p.pairs), "rms_px": p.rms_px, "inliers": p.n_inliers})
 
 
+BOX = ((300.0, 200.0), (800.0, 560.0))      # photo px of the box dragged for Detect in Box
+
+
+def step_box_start():
+    """Detect in Box, as its sidebar button starts it; then a REAL drag of the box on the photo."""
+    with guilib.override(img_area()):
+        log(f"detect_lines_box {bpy.ops.linepose.detect_lines_box('INVOKE_DEFAULT')}")
+
+
+def step_box_drag():
+    (x1, y1), (x2, y2) = (to_screen(q) for q in BOX)
+    gui.drag(int(x1), int(y1), int(x2), int(y2))
+
+
+def step_box_done():
+    p = photo()
+    ends = np.array([(*d.p1, *d.p2) for d in p.detections]).reshape(-1, 2)
+    RESULT["box"] = {"detections": len(p.detections),
+                     "min": ends.min(axis=0).tolist() if len(ends) else None,
+                     "max": ends.max(axis=0).tolist() if len(ends) else None}
+    shot("detected_in_box")
+
+
 def step_detect():
     """Detect Lines as the sidebar button starts it: a job (band after band, the status bar shows its progress)."""
     with guilib.override(img_area()):
@@ -238,7 +262,8 @@ def finish():
 STEPS = [(step_start, 1.0), (step_install, 2.0), (step_photo, 2.5), (step_sidebar_tab, 1.5)]
 for _k in range(len(HAND)):
     STEPS.append((drag(_k), 1.6))
-STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_detect, 4.0), (step_detect_done, 0.5),
+STEPS += [(step_pair_hand_lines, 1.0), (step_solve, 1.0), (step_box_start, 1.0), (step_box_drag, 4.0),
+          (step_box_done, 0.5), (step_detect, 4.0), (step_detect_done, 0.5),
           (later_shot("detected"), 0.5),
           (step_suggest, 1.0), (step_scroll_sidebar, 1.5), (later_shot("suggested"), 0.5), (step_reject, 0.5),
           (step_accept, 0.5),

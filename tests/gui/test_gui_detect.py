@@ -23,6 +23,10 @@ def test_detect_and_suggest_in_real_window(gui_inputs):  # noqa: F811 (the impor
     assert not r["errors"], r["errors"]
     assert r["n_before"] == [0, 1, 2, 3]                      # 4 lines drawn by real drags
     assert r["solves"][0]["pairs"] == 4
+    # Detect in Box: a real drag of the box; every edge found lies inside it (photo px 300..800 x 200..560)
+    b = r["box"]
+    assert b["detections"] > 20, b
+    assert b["min"][0] >= 299 and b["min"][1] >= 199 and b["max"][0] <= 801 and b["max"][1] <= 561, b
     # Detect Lines ran as a job: nothing at the click, the detections once the job ended
     assert r["detections_at_start"] == 0 and not r["detect_job_running"]
     assert r["detections"] > 300 and r["suggestions"] >= 30
