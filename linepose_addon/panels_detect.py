@@ -37,10 +37,11 @@ class _DetectPanel:
         opts = context.scene.linepose.detect
         row = layout.row(align=True)
         row.operator("linepose.detect_lines", icon='VIEWZOOM')
-        if context.area.type == 'IMAGE_EDITOR':
-            row.operator("linepose.detect_lines", text="In View", icon='ZOOM_SELECTED').in_view = True
-            row.operator("linepose.detect_lines_box", text="Box", icon='SELECT_SET')
         row.operator("linepose.clear_detections", text="", icon='TRASH')
+        if context.area.type == 'IMAGE_EDITOR':
+            row = layout.row(align=True)
+            row.operator("linepose.detect_lines", text="In View", icon='ZOOM_SELECTED').in_view = True
+            row.operator("linepose.detect_lines_box", text="In Box", icon='SELECT_SET')
         if len(photo.detections):
             layout.label(text=f"{len(photo.detections)} edges in {photo.detect_seconds:.2f} s")
         col = layout.column(align=True)

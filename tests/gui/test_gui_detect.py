@@ -26,7 +26,8 @@ def test_detect_and_suggest_in_real_window(gui_inputs):  # noqa: F811 (the impor
     # Detect in Box: a real drag of the box; every edge found lies inside it (photo px 300..800 x 200..560)
     b = r["box"]
     assert b["detections"] > 20, b
-    assert b["min"][0] >= 299 and b["min"][1] >= 199 and b["max"][0] <= 801 and b["max"][1] <= 561, b
+    # (the drag ends on whole screen pixels, about 1.6 photo px at this zoom; a segment's ends lie on its fitted line)
+    assert b["min"][0] >= 297 and b["min"][1] >= 197 and b["max"][0] <= 803 and b["max"][1] <= 563, b
     # Detect Lines ran as a job: nothing at the click, the detections once the job ended
     assert r["detections_at_start"] == 0 and not r["detect_job_running"]
     assert r["detections"] > 300 and r["suggestions"] >= 30
