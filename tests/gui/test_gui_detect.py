@@ -28,8 +28,8 @@ def test_detect_and_suggest_in_real_window(gui_inputs):  # noqa: F811 (the impor
     assert b["detections"] > 20, b
     # (the drag ends on whole screen pixels, about 1.6 photo px at this zoom; a segment's ends lie on its fitted line)
     assert b["min"][0] >= 297 and b["min"][1] >= 197 and b["max"][0] <= 803 and b["max"][1] <= 563, b
-    # Detect Lines ran as a job: nothing at the click, the detections once the job ended
-    assert r["detections_at_start"] == 0 and not r["detect_job_running"]
+    # Detect Lines ran as a job: at the click the box's edges were still there, the whole photo's once it ended
+    assert r["detections_at_start"] == b["detections"] and not r["detect_job_running"]
     assert r["detections"] > 300 and r["suggestions"] >= 30
     assert r["after_reject"] == r["suggestions"] - 1
     assert r["pairs_after_accept"] == 4 + r["after_reject"]
