@@ -27,13 +27,23 @@ Intrinsics -> Blender camera (:func:`apply_intrinsics`), with ``S = max(width, h
   the image centre) and ``shift_y = (cy - height/2) / S`` (a positive shift moves the frame up; pixel y grows
   downward, so the principal point lies below the centre). Blender measures shifts in units of the fitted
   sensor side, which is the larger side here.
+
+Lens distortion: a Blender camera is pinhole, so it sees the UNDISTORTED photo. When the photo's lens distorts,
+the camera's background is the photo as a Movie Clip whose tracking camera carries the intrinsics and k1..k3
+(:func:`set_clip_intrinsics`), shown with Render Undistorted: Blender undistorts it on the fly and the model lines
+up with it across the frame. Blender undistorts clips in libmv's pixel coordinates (pixel centres at whole numbers,
+rows counted from the bottom), so the principal point in the clip's pixels is ``(cx - 0.5, height - cy - 0.5)``
+(tests/blender/test_lens_camera.py renders a clip undistorted by Blender and finds known dots where the solver's
+undistortion puts them).
 """
+
+import os
 
 import bpy
 from mathutils import Matrix, Vector
 
 from ..solver import Intrinsics
-from .properties import PhotoError
+from .properties import LinePoseError, PhotoError, checked_intrinsics, image_size
 
 _FLIP_YZ = Matrix(((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0)))
 
@@ -93,7 +103,8 @@ def apply_intrinsics(cam_obj, scene, K: Intrinsics) -> None:
 
 
 def set_background_image(cam_obj, image) -> None:
-    """Show ``image`` as the (only LinePose) background image of the camera, stretched to the frame."""
+    """Show ``image`` as the (only LinePose) background image of the camera, stretched to the frame (the photo
+    as it is: for a pinhole lens)."""
     cam = cam_obj.data
     bg = None
     for item in cam.background_images:
@@ -104,6 +115,10 @@ def set_background_image(cam_obj, image) -> None:
         bg = cam.background_images.new()
     bg.source = 'IMAGE'
     bg.image = image
+    _show(cam, bg)
+
+
+def _show(cam, bg) -> None:
     bg.frame_method = 'STRETCH'
     bg.alpha = 0.5
     bg.display_depth = 'FRONT'
@@ -111,22 +126,119 @@ def set_background_image(cam_obj, image) -> None:
     cam.show_background_images = True
 
 
+def image_file(image) -> str | None:
+    """The absolute path of the image's file on disk, or None (generated, or missing)."""
+    if image is None or image.source != 'FILE' or not image.filepath:
+        return None
+    path = os.path.normpath(bpy.path.abspath(image.filepath, library=image.library))
+    return path if os.path.isfile(path) else None
+
+
+def photo_clip(image):
+    """The Movie Clip of the photo's image file (the existing one for that file, else a new one), or None when
+    the image has no file on disk (a Movie Clip needs one)."""
+    path = image_file(image)
+    if path is None:
+        return None
+    for clip in bpy.data.movieclips:
+        if clip.filepath and os.path.normpath(bpy.path.abspath(clip.filepath, library=clip.library)) == path:
+            return clip
+    return bpy.data.movieclips.load(path)
+
+
+def set_clip_intrinsics(clip, K: Intrinsics) -> None:
+    """The clip's tracking camera = K: focal length in pixels, principal point in the clip's pixels (libmv's:
+    pixel centres at whole numbers, rows from the bottom: ``(cx - 0.5, height - cy - 0.5)``), POLYNOMIAL k1..k3."""
+    tc = clip.tracking.camera
+    tc.units = 'PIXELS'
+    tc.pixel_aspect = 1.0
+    if tc.sensor_width <= 0:
+        tc.sensor_width = 36.0
+    tc.focal_length_pixels = float(K.fx)
+    tc.principal_point_pixels = (float(K.cx) - 0.5, K.height - float(K.cy) - 0.5)
+    tc.distortion_model = 'POLYNOMIAL'
+    tc.k1, tc.k2, tc.k3 = (float(v) for v in K.distortion)
+
+
+def clip_intrinsics(clip) -> tuple[float, float, float, float, tuple[float, float, float]]:
+    """(fx, cx, cy, distortion) in LinePose pixels from a Movie Clip's tracking camera (the inverse of
+    :func:`set_clip_intrinsics`); LinePoseError if its model is not POLYNOMIAL or it has no focal length."""
+    tc = clip.tracking.camera
+    w, h = int(clip.size[0]), int(clip.size[1])
+    if w <= 0 or h <= 0:
+        raise LinePoseError(f"Movie Clip '{clip.name}' cannot be read (missing on disk?)")
+    if tc.distortion_model != 'POLYNOMIAL':
+        raise LinePoseError(f"Movie Clip '{clip.name}' uses the {tc.distortion_model.title()} lens model; "
+                            "LinePose reads the Polynomial one (k1, k2, k3)")
+    f = float(tc.focal_length_pixels)
+    if not f > 0:
+        raise LinePoseError(f"Movie Clip '{clip.name}' has no focal length in its tracking camera")
+    px, py = tc.principal_point_pixels
+    return f, float(px) + 0.5, h - float(py) - 0.5, (float(tc.k1), float(tc.k2), float(tc.k3))
+
+
+def set_clip_background(cam_obj, clip) -> None:
+    """Show the Movie Clip as the camera's background, undistorted by its tracking camera (Render Undistorted);
+    LinePose's image background of the same photo is removed."""
+    cam = cam_obj.data
+    bg = next((b for b in cam.background_images if b.source == 'MOVIE_CLIP' and b.clip is clip), None)
+    for item in list(cam.background_images):
+        if item.source == 'IMAGE' and item.image is not None and image_file(item.image) == _clip_path(clip):
+            cam.background_images.remove(item)
+    if bg is None:
+        bg = cam.background_images.new()
+        bg.source = 'MOVIE_CLIP'
+        bg.clip = clip
+    bg.use_camera_clip = False
+    bg.clip_user.use_render_undistorted = True
+    _show(cam, bg)
+
+
+def _clip_path(clip) -> str:
+    return os.path.normpath(bpy.path.abspath(clip.filepath, library=clip.library))
+
+
+def _drop_clip_background(cam_obj, image) -> None:
+    """Remove the Movie Clip background of the photo's file (the lens is pinhole again)."""
+    path = image_file(image)
+    cam = cam_obj.data
+    for item in list(cam.background_images):
+        if item.source == 'MOVIE_CLIP' and item.clip is not None and path is not None and _clip_path(item.clip) == path:
+            cam.background_images.remove(item)
+
+
+def set_photo_background(cam_obj, photo, K: Intrinsics) -> bool:
+    """The photo as the camera's background: a Movie Clip shown undistorted by K's lens when K distorts, else the
+    image. Returns False when the lens distorts but the image has no file for a Movie Clip (the image is shown
+    as it is then, distorted)."""
+    if K.has_distortion:
+        clip = photo_clip(photo.image)
+        if clip is not None:
+            set_clip_intrinsics(clip, K)
+            set_clip_background(cam_obj, clip)
+            return True
+    else:
+        _drop_clip_background(cam_obj, photo.image)
+    set_background_image(cam_obj, photo.image)
+    return not K.has_distortion
+
+
 def solved_intrinsics(photo) -> Intrinsics:
-    """Intrinsics of the photo's last solve (PhotoError if it has not been solved)."""
+    """Intrinsics of the photo's last solve, its lens distortion included (PhotoError if it has not been solved)."""
     if not photo.solved:
         raise PhotoError(f"Photo '{photo.name}' has not been solved yet")
-    from .properties import image_size
-
     w, h = image_size(photo)
-    return Intrinsics(width=w, height=h, fx=photo.solved_fx, fy=photo.solved_fy,
-                      cx=photo.solved_cx, cy=photo.solved_cy)
+    return checked_intrinsics(photo, w, h, photo.solved_fx, photo.solved_fy or photo.solved_fx, photo.solved_cx,
+                              photo.solved_cy, (photo.solved_k1, photo.solved_k2, photo.solved_k3))
 
 
 def create_or_update_camera(scene, photo, make_active: bool = True):
     """Create the photo's camera (or update the existing one) from its last solve; returns the camera object.
 
-    Sets pose, intrinsics and render resolution, and the photo as background image; with ``make_active`` the
-    camera becomes ``scene.camera``. PhotoError if the photo is not solved or has no readable image.
+    Sets pose, intrinsics (pinhole: lens, sensor, shift) and render resolution, and the photo as background (a
+    Movie Clip with Render Undistorted when the lens distorts, :func:`set_photo_background`); with
+    ``make_active`` the camera becomes ``scene.camera``. PhotoError if the photo is not solved or has no readable
+    image.
     """
     K = solved_intrinsics(photo)
     R = [photo.rotation[3 * i:3 * i + 3] for i in range(3)]
@@ -144,7 +256,7 @@ def create_or_update_camera(scene, photo, make_active: bool = True):
     cam_obj.data.clip_end = max(cam_obj.data.clip_end, 1000.0)
     cam_obj.parent = None
     cam_obj.matrix_world = M
-    set_background_image(cam_obj, photo.image)
+    set_photo_background(cam_obj, photo, K)
     if make_active:
         scene.camera = cam_obj
     return cam_obj

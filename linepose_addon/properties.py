@@ -26,8 +26,14 @@ from bpy.props import (
     StringProperty,
 )
 
-from ..solver import Intrinsics
+from ..solver import Intrinsics, InvalidInputError
 from .prop_callbacks import is_camera_object
+
+
+class LinePoseSample(bpy.types.PropertyGroup):
+    """A point of the photo edge under a 2D line (photo pixels, distorted: as the photo shows it)."""
+
+    co: FloatVectorProperty(name="Point", size=2, description="Photo pixels (top-left origin, y down)")
 
 
 class LinePoseLine2D(bpy.types.PropertyGroup):
@@ -35,6 +41,11 @@ class LinePoseLine2D(bpy.types.PropertyGroup):
     p1: FloatVectorProperty(name="Start", size=2, description="Start point in photo pixels (top-left origin, y down)")
     p2: FloatVectorProperty(name="End", size=2, description="End point in photo pixels (top-left origin, y down)")
     select: BoolProperty(name="Select", default=False)
+    # the edge points the snapper found along the line, ordered from p1 to p2 (the first is p1, the last p2);
+    # empty for a line drawn without snapping. They count only while their ends still equal p1 and p2 (moving
+    # an end by hand makes them stale): see core.pairs.line_samples.
+    samples: CollectionProperty(type=LinePoseSample, name="Samples",
+                                description="Points of the photo edge along the line, p1 first, p2 last")
 
 
 class LinePoseLine3D(bpy.types.PropertyGroup):
@@ -159,6 +170,24 @@ class LinePosePhoto(bpy.types.PropertyGroup):
                                  description="Focal length read from the JPEG's EXIF (0 = none)")
     exif_focal_35mm: FloatProperty(name="EXIF 35 mm Equivalent", default=0.0, subtype='DISTANCE_CAMERA',
                                    description="35 mm equivalent focal length read from the EXIF (0 = none)")
+    # The lens' radial distortion (Blender's POLYNOMIAL model, the camera tracker's): pinhole pixel -> photo pixel
+    # p_d = c + f x_n (1 + k1 r^2 + k2 r^4 + k3 r^6), x_n = (p_u - c) / f (see solver/distortion.py).
+    k1: FloatProperty(name="k1", default=0.0, soft_min=-1.0, soft_max=1.0, precision=5, step=0.1,
+                      description="Radial distortion k1 (negative: barrel, positive: pincushion)")
+    k2: FloatProperty(name="k2", default=0.0, soft_min=-1.0, soft_max=1.0, precision=5, step=0.1,
+                      description="Radial distortion k2 (the r^4 term)")
+    k3: FloatProperty(name="k3", default=0.0, soft_min=-1.0, soft_max=1.0, precision=5, step=0.1,
+                      description="Radial distortion k3 (the r^6 term)")
+    estimate_distortion: EnumProperty(
+        name="Estimate Distortion",
+        items=(
+            ('NONE', "None", "Use k1, k2, k3 as they are"),
+            ('K1', "k1", "Estimate k1 with the pose, from the curvature of the snapped lines (k2, k3 kept)"),
+            ('K1K2', "k1 + k2", "Estimate k1 and k2 with the pose (k3 kept); needs long curved lines"),
+        ),
+        default='NONE',
+        description="Let the solver estimate the lens distortion from the lines' curvature",
+    )
 
     # Lines and pairs.
     lines_2d: CollectionProperty(type=LinePoseLine2D)
@@ -197,6 +226,12 @@ class LinePosePhoto(bpy.types.PropertyGroup):
     std_angles: FloatVectorProperty(name="σ Angles (°)", size=3,
                                     description="Standard deviation of omega, phi, kappa in degrees")
     std_focal: FloatProperty(name="σ Focal", subtype='PIXEL', description="Standard deviation of the focal length")
+    solved_k1: FloatProperty(name="k1", precision=5, description="k1 of the last solve (estimated or as given)")
+    solved_k2: FloatProperty(name="k2", precision=5, description="k2 of the last solve (estimated or as given)")
+    solved_k3: FloatProperty(name="k3", precision=5, description="k3 of the last solve (estimated or as given)")
+    std_k1: FloatProperty(name="σ k1", precision=5, description="Standard deviation of k1 (0: held fixed)")
+    std_k2: FloatProperty(name="σ k2", precision=5, description="Standard deviation of k2 (0: held fixed)")
+    std_k3: FloatProperty(name="σ k3", precision=5, description="Standard deviation of k3 (0: held fixed)")
 
 
 def _active_photo_changed(settings, context):
@@ -217,7 +252,8 @@ class LinePoseSettings(bpy.types.PropertyGroup):
     detect: PointerProperty(type=LinePoseDetectSettings)
 
 
-CLASSES = (LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePointPair, LinePoseDetection, LinePoseSuggestion,
+CLASSES = (LinePoseSample,
+           LinePoseLine2D, LinePoseLine3D, LinePosePair, LinePosePointPair, LinePoseDetection, LinePoseSuggestion,
            LinePoseRejected, LinePoseDetectSettings, LinePosePhoto, LinePoseSettings)
 
 
@@ -240,6 +276,10 @@ class PhotoError(LinePoseError):
     """A photo cannot be used as it is (no image, image not loadable); the message says why."""
 
 
+class LensError(LinePoseError):
+    """The photo's distortion coefficients cannot be used (they fold the image over inside the frame)."""
+
+
 def image_size(photo) -> tuple[int, int]:
     """(width, height) in pixels of the photo's image; PhotoError if there is none or it cannot be read."""
     img = photo.image
@@ -259,9 +299,38 @@ def photo_intrinsics(photo) -> Intrinsics:
         f = photo.focal_mm * max(w, h) / photo.sensor_width_mm
     else:
         f = photo.focal_px
-    if photo.use_custom_principal_point:
-        return Intrinsics(width=w, height=h, fx=f, fy=f, cx=photo.cx, cy=photo.cy)
-    return Intrinsics(width=w, height=h, fx=f, fy=f)
+    cx, cy = (photo.cx, photo.cy) if photo.use_custom_principal_point else (None, None)
+    return checked_intrinsics(photo, w, h, f, f, cx, cy, (photo.k1, photo.k2, photo.k3))
+
+
+def checked_intrinsics(photo, w, h, fx, fy, cx, cy, k) -> Intrinsics:
+    """``Intrinsics``; LensError (a LinePoseError) when the distortion coefficients fold the image."""
+    K = Intrinsics(width=w, height=h, fx=fx, fy=fy, cx=cx, cy=cy)
+    k = tuple(float(v) for v in k)
+    if not any(k):
+        return K
+    try:
+        return K.with_distortion(k)
+    except InvalidInputError as exc:
+        raise LensError(f"Lens of photo '{photo.name}': {exc}") from None
+
+
+def photo_distortion(photo) -> tuple[float, float, float]:
+    """The photo's current lens distortion (k1, k2, k3): the last solve's estimate while Estimate Distortion is
+    on and the photo is solved, else the coefficients typed (or copied, or applied) in its Intrinsics."""
+    if photo.solved and photo.estimate_distortion != 'NONE':
+        return (photo.solved_k1, photo.solved_k2, photo.solved_k3)
+    return (photo.k1, photo.k2, photo.k3)
+
+
+def lens_intrinsics(photo) -> Intrinsics:
+    """:func:`photo_intrinsics` with the photo's current distortion (:func:`photo_distortion`): what snapping and
+    the line checks undistort with. LensError when the coefficients fold the image."""
+    K = photo_intrinsics(photo)
+    k = photo_distortion(photo)
+    if tuple(K.distortion) == tuple(float(v) for v in k):
+        return K
+    return checked_intrinsics(photo, K.width, K.height, K.fx, K.fy, K.cx, K.cy, k)
 
 
 def active_photo(context):

@@ -10,7 +10,7 @@ import numpy as np
 from ...solver import SolveOptions, solve_pose
 from ...solver.geometry import project_points
 from ..properties import LinePoseError, photo_intrinsics
-from .pairs import enabled_pairs
+from .pairs import enabled_line_samples
 from .points import enabled_points
 
 
@@ -41,9 +41,15 @@ def _write_std(photo, std: dict | None) -> None:
     std = std or {}
     pos = std.get("position_m")
     ang = std.get("angles_deg")
+    dist = std.get("distortion")
     photo.std_position = [_finite(v) for v in pos] if pos is not None else (0.0, 0.0, 0.0)
     photo.std_angles = [_finite(v) for v in ang] if ang is not None else (0.0, 0.0, 0.0)
     photo.std_focal = _finite(std.get("focal_px"))
+    photo.std_k1, photo.std_k2, photo.std_k3 = [_finite(v) for v in dist] if dist is not None else (0.0, 0.0, 0.0)
+
+
+#: Estimate Distortion (LinePosePhoto.estimate_distortion) -> solve_pose's estimate_distortion
+ESTIMATE = {'NONE': None, 'K1': "k1", 'K1K2': "k1k2"}
 
 
 def _write_flags(items, indices: list[int], residuals, inliers) -> None:
@@ -67,6 +73,7 @@ def write_result(photo, res, pair_indices: list[int], point_indices: list[int], 
     photo.translation = [float(v) for v in np.asarray(res.translation, dtype=float).ravel()]
     Ki = res.intrinsics
     photo.solved_fx, photo.solved_fy, photo.solved_cx, photo.solved_cy = Ki.fx, Ki.fy, Ki.cx, Ki.cy
+    photo.solved_k1, photo.solved_k2, photo.solved_k3 = (float(v) for v in Ki.distortion)
     _write_std(photo, res.std)
     _write_flags(photo.pairs, pair_indices, res.residuals_px, res.inliers)
     _write_flags(photo.points, point_indices, p_res, p_in)
@@ -77,8 +84,11 @@ def solve_photo(scene, photo, *, use_last_pose: bool = False,  # noqa: ARG001 (s
     """Solve the photo's camera from its enabled line and point pairs with ``solver.solve_pose``; returns the
     PoseResult (points count toward the minimum number of pairs, e.g. 3 lines + 1 point).
 
-    Writes the pose, intrinsics, RMS, inliers (lines + points), σ and per-pair / per-point residual and inlier
-    flag into the photo (the camera object is updated separately, see :func:`create_or_update_camera`).
+    Each 2D line is measured by its samples when it has them (``core.pairs.line_samples``), else by its ends;
+    the photo's lens distortion (k1, k2, k3) is applied, and estimated as Estimate Distortion says. Writes the
+    pose, intrinsics (with the distortion: ``solved_k1..3``, σ ``std_k1..3``), RMS, inliers (lines + points), σ
+    and per-pair / per-point residual and inlier flag into the photo (the camera object is updated separately,
+    see :func:`create_or_update_camera`).
     ``use_last_pose`` starts from the previous solution. On any error (PhotoError, LinePoseError, SolverError)
     nothing is changed.
 
@@ -89,14 +99,18 @@ def solve_photo(scene, photo, *, use_last_pose: bool = False,  # noqa: ARG001 (s
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
     K = photo_intrinsics(photo)
-    idx, L2, L3 = enabled_pairs(photo)
+    idx, S2, L3 = enabled_line_samples(photo)
     pidx, P2, P3 = enabled_points(photo)
     initial = None
     if use_last_pose and photo.solved:
         initial = (np.array(photo.rotation, dtype=float).reshape(3, 3), np.array(photo.translation, dtype=float))
+    # lines with samples go as a list of (M_i, 2) arrays; without any, as the (N, 2, 2) ends (the pinhole solve)
+    L2 = S2 if any(len(s) > 2 for s in S2) else np.array(S2, dtype=float).reshape(-1, 2, 2)
+    est = ESTIMATE[photo.estimate_distortion]
     res = solve_pose(L2, L3, K, initial=initial, robust=True, estimate_focal=bool(photo.estimate_focal),
                      method=method, threshold_px=threshold_px,
-                     points_2d=P2 if len(pidx) else None, points_3d=P3 if len(pidx) else None)
+                     points_2d=P2 if len(pidx) else None, points_3d=P3 if len(pidx) else None,
+                     **({"estimate_distortion": est} if est else {}))
     p_res, p_in = _point_fit(res, P2, P3, threshold_px)
     write_result(photo, res, idx, pidx, p_res, p_in)
     return res
