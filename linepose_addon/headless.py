@@ -19,7 +19,7 @@ from .camera import create_or_update_camera
 from .core.chain import COLLINEAR_ANGLE as COLLINEAR_ANGLE
 from .core.detection import detect_lines, detection_along, detection_at, line_from_detection
 from .core.lines import add_lines_3d_from_edit_mesh, remove_line_2d, remove_line_3d
-from .core.pairs import enabled_pairs, pair_lines, unpair
+from .core.pairs import enabled_line_samples, enabled_pairs, line_samples, pair_lines, set_line_samples, unpair
 from .core.pairs_io import export_pairs, import_pairs
 from .core.photos import add_photo, apply_exif, remove_photo
 from .core.points import (
@@ -55,11 +55,13 @@ __all__ = [
     "detect_lines",
     "detection_along",
     "detection_at",
+    "enabled_line_samples",
     "enabled_pairs",
     "enabled_points",
     "export_pairs",
     "import_pairs",
     "line_from_detection",
+    "line_samples",
     "pair_lines",
     "point_values",
     "reject_suggestion",
@@ -68,6 +70,7 @@ __all__ = [
     "remove_photo",
     "remove_point_pair",
     "selected_vertex",
+    "set_line_samples",
     "set_point_2d",
     "solve_photo",
     "suggest_pairs",

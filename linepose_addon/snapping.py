@@ -1,4 +1,4 @@
-"""Sub-pixel edge snapping for drawn 2D segments (pure NumPy; no bpy import).
+"""Sub-pixel edge snapping for drawn 2D segments (pure NumPy; no bpy import), straight or through a lens.
 
 Conventions (the project's, see DEVELOPERS.md): pixel coordinates have their origin at the top-left corner of
 the image, x right, y down; the centre of the top-left pixel is (0.5, 0.5). Image arrays handled here are
@@ -13,7 +13,14 @@ perpendicular to the segment count. The strongest straight edge is chosen by a d
 the strongest inlier per 1-px bin along the segment (continuity beats a few strong bits), then refined by an
 iteratively re-weighted (Tukey) total-least-squares line fit. The drawn endpoints are projected onto that line,
 so the user's extent is kept. If there is no clear edge (too few edge points, not covering enough of the segment,
-too large a jump or turn) the segment is returned as drawn, with the reason.
+too large a jump or turn) the segment is returned as drawn, with the reason. A snapped line keeps samples of its
+edge points (``SnapResult.samples``: the ends and the means of runs of edge points between them), which the
+solver measures the line by (issue 10).
+
+Lenses (issue 10): a straight world edge is a curve on a photo through a lens. With the photo's distortion known
+(``lens``: a ``solver.Intrinsics``) the edge points are undistorted, the straight edge is found there as above and
+carried back onto the photo. With it not known yet, an edge that bows is followed along its curve
+(:func:`_follow_curve`: a low-degree polynomial across the chord, found by RANSAC and refined), the drawn length kept.
 
 Curvature (:func:`bow_test`): a straight edge seen through a lens that is not pinhole curves. The edge points near
 the fitted line are fitted with a quadratic offset along it; when its sagitta stands out from the fit's noise the
@@ -29,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ("Bow", "SnapResult", "array_from_pixels", "bow_test", "bow_text", "clear_cache", "edge_bow",
-           "image_array", "refine_segment", "snap_on_image")
+           "edge_samples", "image_array", "refine_segment", "snap_on_image")
 
 
 @dataclass(frozen=True)
@@ -67,7 +74,10 @@ class SnapResult:
     snapped: whether an edge was found and used. reason: a short readable explanation.
     fit_rms_px: RMS distance of the inlier edge points from the fitted line (0 when not snapped).
     n_points: number of inlier edge points used. shift_px: (2,) distance each endpoint moved.
-    bow: the edge points' curvature along the fitted line (:class:`Bow`; ``reason`` mentions a significant one).
+    bow: the edge points' curvature along the fitted line (:class:`Bow`; ``reason`` mentions a significant one;
+    through a lens: what is left of it once undistorted).
+    samples: (K, 2) photo pixels along the edge, p1 first and p2 last, the means of the inlier edge points in
+    between (:func:`edge_samples`; a 2D line's ``samples``); None when not snapped.
     """
 
     p1: np.ndarray
@@ -78,6 +88,7 @@ class SnapResult:
     n_points: int = 0
     shift_px: tuple = (0.0, 0.0)
     bow: Bow | None = None      # curvature of the edge points along the line (None: not enough points)
+    samples: np.ndarray | None = None
 
 
 def _gauss_kernel(sigma: float) -> np.ndarray:
@@ -170,32 +181,83 @@ def _tls_line(pts: np.ndarray, w: np.ndarray):
 _INLIER_TOL_PX = 0.75   # distance from a line within which an edge point supports it
 
 
-def _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg):
-    """The edge points that may belong to the edge the user meant: strong enough, gradient nearly perpendicular
-    to the drawn segment, within ``search_px`` of it and along its extent (1 px slack).
+class _Warp:
+    """Photo pixels <-> the pixels in which the edge is straight: the same (pinhole lens), or the undistorted ones
+    of ``lens`` (a ``solver.Intrinsics`` with distortion, :mod:`solver.distortion`)."""
 
-    Returns None if the search band lies outside the image, else (pts (M,2), mag (M,), t (M,) position along
-    the segment from p1, s (M,) signed distance from it).
+    def __init__(self, lens=None):
+        self.lens = lens if lens is not None and getattr(lens, "has_distortion", False) else None
+        if self.lens is not None:
+            # (imported here: without a lens this module stands alone, tests/blender/test_snapping.py loads it so)
+            from ..solver import distortion
+
+            self._model = distortion
+
+    def straight(self, pts: np.ndarray) -> np.ndarray:
+        """Photo pixels (M, 2) -> straight-frame pixels (M, 2) (NaN where the lens maps nothing there)."""
+        return pts if self.lens is None else self._model.undistort(self.lens, pts)
+
+    def photo(self, pts: np.ndarray) -> np.ndarray:
+        """Straight-frame pixels (M, 2) -> photo pixels (M, 2)."""
+        return pts if self.lens is None else self._model.distort(self.lens, pts)
+
+    def box(self, a, b, margin: float) -> tuple[int, int, int, int]:
+        """(x0, y0, x1, y1) photo pixels around the photo image of the straight segment a-b, ``margin`` wide."""
+        curve = self.photo(a + np.linspace(0.0, 1.0, 33)[:, None] * (b - a)) if self.lens is not None \
+            else np.array([a, b])
+        lo, hi = np.nanmin(curve, axis=0) - margin, np.nanmax(curve, axis=0) + margin
+        return int(np.floor(lo[0])), int(np.floor(lo[1])), int(np.ceil(hi[0])), int(np.ceil(hi[1]))
+
+    def normals(self, pts: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """The edge normals (M, 2) at photo points ``pts`` carried into the straight frame (through the tangent)."""
+        if self.lens is None:
+            return normal
+        tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
+        tu = self.straight(pts + 0.5 * tangent) - self.straight(pts - 0.5 * tangent)
+        tu /= np.maximum(np.linalg.norm(tu, axis=1, keepdims=True), 1e-12)
+        return np.stack([tu[:, 1], -tu[:, 0]], axis=1)
+
+
+@dataclass(frozen=True)
+class _Edges:
+    """Edge points near a drawn segment: ``xy`` (M, 2) in the straight frame, ``photo`` (M, 2) on the photo,
+    ``mag`` (M,) gradient magnitude, ``t`` (M,) position along the segment from its start, ``s`` (M,) signed
+    distance from it (straight frame)."""
+
+    xy: np.ndarray
+    photo: np.ndarray
+    mag: np.ndarray
+    t: np.ndarray
+    s: np.ndarray
+
+
+def _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg,
+                           warp=None) -> _Edges | None:
+    """The edge points that may belong to the edge the user meant: strong enough, gradient nearly perpendicular
+    to the drawn segment, within ``search_px`` of it and along its extent (1 px slack). p1, p2, d, n, length: the
+    segment in the straight frame of ``warp`` (default: the photo's own pixels).
+
+    Returns None if the search band lies outside the image, else the :class:`_Edges`.
     """
+    warp = warp or _Warp()
     h, w = gray.shape[:2]
-    m = search_px + 2.0
-    x0 = int(np.floor(min(p1[0], p2[0]) - m))
-    x1 = int(np.ceil(max(p1[0], p2[0]) + m))
-    y0 = int(np.floor(min(p1[1], p2[1]) - m))
-    y1 = int(np.ceil(max(p1[1], p2[1]) + m))
+    x0, y0, x1, y1 = warp.box(p1, p2, search_px + 2.0)
     if x1 <= 0 or y1 <= 0 or x0 >= w or y0 >= h:
         return None
     pts, normal, mag = _edge_points(gray, max(0, x0), max(0, y0), min(w, x1), min(h, y1), sigma)
     # the peak gradient of a step c blurred by sigma is c / (sqrt(2 pi) sigma)
     thresh = min_contrast / (np.sqrt(2.0 * np.pi) * max(sigma, 0.5))
     if not len(pts):
-        return pts, mag, np.zeros(0), np.zeros(0)
-    rel = pts - p1
+        return _Edges(pts, pts, mag, np.zeros(0), np.zeros(0))
+    xy = warp.straight(pts)
+    normal = warp.normals(pts, normal)
+    rel = xy - p1
     t = rel @ d
     s = rel @ n
     cos_ok = np.abs(normal @ n) >= np.cos(np.radians(max_angle_deg + 10.0))
-    sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
-    return pts[sel], mag[sel], t[sel], s[sel]
+    with np.errstate(invalid="ignore"):
+        sel = (mag >= thresh) & cos_ok & (np.abs(s) <= search_px) & (t >= -1.0) & (t <= length + 1.0)
+    return _Edges(xy[sel], pts[sel], mag[sel], t[sel], s[sel])
 
 
 def _ransac_edge(pts, near, tbin, nb, d, length, mid, max_angle_deg):
@@ -280,8 +342,8 @@ _END_TRIM_PX = 3.0      # edge points this close to a line's ends are left out o
 
 
 def _irls_quadratic(A, r, rounds=10):
-    """Tukey-weighted least squares of ``r`` (M,) on the columns of ``A`` (M, 3). Returns (coefficients (3,),
-    inlier mask (M,)) or None when fewer than 5 points keep a weight."""
+    """Tukey-weighted least squares of ``r`` (M,) on the columns of ``A`` (M, K) (a quadratic: K = 3). Returns
+    (coefficients (K,), inlier mask (M,)) or None when fewer than 5 points keep a weight."""
     w = np.ones(len(r))
     coef = None
     for _ in range(rounds):
@@ -403,11 +465,17 @@ def _bow_near_line(pts, c, dd, p1, p2, band_px, diagonal):
     return bow_test(pts[sel], frame_diagonal_px=diagonal, corr_px=_EDGE_CORR_PX)
 
 
-def bow_text(bow: Bow | None) -> str:
-    """The words for a significant bow ("" otherwise), as the snap and solve reports put it."""
+def bow_text(bow: Bow | None, undistorted: bool = False) -> str:
+    """The words for a significant bow ("" otherwise), as the snap and solve reports put it; ``undistorted``: a
+    bow left once the photo's distortion is taken off (the coefficients are off)."""
     if bow is None or not bow.significant:
         return ""
+    if undistorted:
+        return f"the edge still bows {abs(bow.sagitta_px):.1f} px once undistorted (is the distortion right?)"
     return f"the edge bows {abs(bow.sagitta_px):.1f} px (lens distortion?)"
+
+
+_LOW_COVERAGE = "edge covers only"     # (the reason a curved edge too far from the chord gets from the straight snap)
 
 
 def _kept(p1, p2, reason, bow=None):
@@ -429,7 +497,7 @@ def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, ma
     if n_in < 5 or coverage < min_coverage:
         if curved:
             return _kept(p1, p2, f"{curved}: a straight line fits only {coverage:.0%} of it", bow)
-        return _kept(p1, p2, f"edge covers only {coverage:.0%} of the segment", bow)
+        return _kept(p1, p2, f"{_LOW_COVERAGE} {coverage:.0%} of the segment", bow)
     if abs(dd @ d) < np.cos(np.radians(max_angle_deg)):
         return _kept(p1, p2, "nearest edge turns too far from the drawn segment")
     q1 = c + ((p1 - c) @ dd) * dd
@@ -439,16 +507,22 @@ def _checked_result(pts, tbin, nb, c, dd, p1, p2, d, search_px, min_coverage, ma
         return _kept(p1, p2, "nearest edge is too far from the drawn segment")
     fit_rms = float(np.sqrt(np.mean(r[inl] ** 2)))
     reason = f"snapped to an edge ({n_in} points, {coverage:.0%} coverage)" + (f"; {curved}" if curved else "")
-    return SnapResult(q1, q2, True, reason, fit_rms, n_in, sh, bow)
+    return SnapResult(q1, q2, True, reason, fit_rms, n_in, sh, bow, edge_samples(pts[inl], q1, q2))
 
 
-def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: float = 1.0,
-                   min_contrast: float = 0.04, max_angle_deg: float = 12.0,
+def refine_segment(image: np.ndarray, p1, p2, *, lens=None, follow_curve: bool = True, search_px: float = 6.0,
+                   sigma: float = 1.0, min_contrast: float = 0.04, max_angle_deg: float = 12.0,
                    min_coverage: float = 0.5, proximity: float = 0.35, ambiguity: float = 0.8) -> SnapResult:
-    """Snap a drawn segment to the strongest straight intensity edge nearby.
+    """Snap a drawn segment to the strongest straight intensity edge nearby (straight in the world: through the
+    photo's lens, a curve on the photo).
 
     image: (H, W) gray or (H, W, C) colour float array, row 0 = top, values ~0..1.
     p1, p2: (2,) drawn endpoints in pixels.
+    lens: the photo's lens, a ``solver.Intrinsics`` with distortion (None or a pinhole one: the photo's pixels).
+    Through a lens the edge points are undistorted, the straight edge is found among them, and its ends and
+    samples are carried back onto the photo: the snapped line follows the curve the lens makes of the edge.
+    follow_curve: without a lens, an edge that bows (a lens not known yet) is followed along its curve
+    (:func:`follow_curve`) when a straight line does not fit it.
     search_px: how far (perpendicular) from the drawn segment an edge may be. min_contrast: smallest
     intensity step (0..1) treated as an edge. max_angle_deg: largest turn allowed. min_coverage: fraction of
     the segment's length that must be supported by edge points. proximity: σ of the preference for edges
@@ -461,6 +535,32 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
     p2 = np.asarray(p2, dtype=np.float64).reshape(2)
     if gray.ndim not in (2, 3) or gray.shape[0] < 1 or gray.shape[1] < 1:
         raise ValueError(f"image must be a (H, W) or (H, W, C) array, got shape {gray.shape}")
+    opts = dict(search_px=search_px, sigma=sigma, min_contrast=min_contrast, max_angle_deg=max_angle_deg)
+    tuning = dict(min_coverage=min_coverage, proximity=proximity, ambiguity=ambiguity)
+    warp = _Warp(lens)
+    if warp.lens is not None:
+        a, b = warp.straight(np.array([p1, p2]))
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            return _kept(p1, p2, "segment beyond the part of the photo the lens distortion covers")
+        return _to_photo(_snap_straight(gray, a, b, warp, **opts, **tuning), warp, p1, p2)
+    res = _snap_straight(gray, p1, p2, warp, **opts, **tuning)
+    if follow_curve and _may_curve(res):
+        curve = _follow_curve(gray, p1, p2, **opts)
+        if curve is not None:
+            return curve
+    return res
+
+
+def _may_curve(res: SnapResult) -> bool:
+    """Whether the straight snap's result hints at a curved edge: its edge points bow, or a straight line covers
+    too little of the segment (the middle of a strongly bowed edge lies beyond the search band). Two parallel
+    edges (ambiguous) or no edge at all are no hint."""
+    return (res.bow is not None and res.bow.significant) or (not res.snapped and res.reason.startswith(_LOW_COVERAGE))
+
+
+def _snap_straight(gray, p1, p2, warp, *, search_px, sigma, min_contrast, max_angle_deg, min_coverage, proximity,
+                   ambiguity) -> SnapResult:
+    """:func:`refine_segment` for a straight edge in the frame of ``warp`` (p1, p2 and the result in it)."""
     v = p2 - p1
     length = float(np.hypot(*v))
 
@@ -471,10 +571,10 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         return keep("segment shorter than 6 px")
     d = v / length
     n = np.array([-d[1], d[0]])
-    found = _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg)
+    found = _candidate_edge_points(gray, p1, p2, d, n, length, search_px, sigma, min_contrast, max_angle_deg, warp)
     if found is None:
         return keep("segment outside the image")
-    pts, mag, t, s = found
+    pts, mag, t, s = found.xy, found.mag, found.t, found.s
     if len(pts) < 5:
         return keep("no clear edge near the segment")
 
@@ -501,6 +601,146 @@ def refine_segment(image: np.ndarray, p1, p2, *, search_px: float = 6.0, sigma: 
         return keep("no straight edge along the segment")
     bow = _bow_near_line(pts, *line, p1, p2, _BOW_BAND_PX, diagonal)
     return _checked_result(pts, tbin, nb, *line, p1, p2, d, search_px, min_coverage, max_angle_deg, bow)
+
+
+def _to_photo(res: SnapResult, warp: _Warp, p1, p2) -> SnapResult:
+    """A straight-frame :class:`SnapResult` of the drawn photo segment p1-p2 carried back onto the photo."""
+    if not res.snapped:
+        return _kept(p1, p2, res.reason, res.bow)
+    q = warp.photo(np.array([res.p1, res.p2]))
+    samples = warp.photo(res.samples)
+    samples[0], samples[-1] = q[0], q[1]
+    shift = (float(np.hypot(*(q[0] - p1))), float(np.hypot(*(q[1] - p2))))
+    reason = res.reason.replace("snapped to an edge", "snapped to an edge through the lens")
+    if bow_text(res.bow):
+        reason = reason.replace(bow_text(res.bow), bow_text(res.bow, undistorted=True))
+    return SnapResult(q[0], q[1], True, reason, res.fit_rms_px, res.n_points, shift, res.bow, samples)
+
+
+def edge_samples(points, q1, q2, *, max_samples: int = 16, spacing_px: float = 12.0) -> np.ndarray:
+    """The samples (K, 2) of a snapped line: its ends q1 first and q2 last, between them the means of the edge
+    points (M, 2) in runs of equal length along q1-q2 (about ``spacing_px`` long, at most ``max_samples`` in
+    all; runs without points are left out)."""
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    q1, q2 = np.asarray(q1, dtype=np.float64), np.asarray(q2, dtype=np.float64)
+    d = q2 - q1
+    length = float(np.hypot(*d))
+    if length <= 0 or not len(P):
+        return np.array([q1, q2])
+    t = (P - q1) @ (d / length)
+    inside = (t > 0.0) & (t < length)
+    k = int(np.clip(round(length / spacing_px), 1, max_samples - 2))
+    b = np.minimum((t[inside] / length * k).astype(int), k - 1)
+    cnt = np.bincount(b, minlength=k)
+    sums = np.stack([np.bincount(b, weights=P[inside, i], minlength=k) for i in (0, 1)], axis=1)
+    return np.vstack([q1, sums[cnt > 0] / cnt[cnt > 0, None], q2])
+
+
+# --- curved edges (a lens not known yet) ----------------------------------------------------------------------
+
+_CURVE_HYPOTHESES = 300
+_CURVE_MIN_COVERAGE = 0.6
+
+
+def _follow_curve(gray, p1, p2, *, search_px, sigma, min_contrast, max_angle_deg) -> SnapResult | None:
+    """Snap the drawn segment p1-p2 to a curved edge along it: the image of a straight edge through a lens whose
+    distortion is not known yet. None when there is no such edge (then the straight snap's result stands).
+
+    The edge may lie up to a lens' bow (LENS_BOW_MAX · L² / D for a segment of length L in a frame of diagonal D)
+    beyond ``search_px`` from the chord, but its ends within ``search_px`` of the drawn ends. Across the chord the
+    edge points' offset is fitted by r(u) = c0 + c1 u + c2 u² (u = 0..1 from p1 to p2) with a deterministic RANSAC
+    on three points (one in each third, scored like the straight snap by the strongest inlier per 1-px bin), then
+    refined by Tukey-weighted least squares, to degree 4 when the points span the segment (a lens' curve is a
+    parabola only to first order). It must cover ``_CURVE_MIN_COVERAGE`` of the segment and bow (:func:`bow_test`)
+    as a lens bends a line.
+    """
+    v = p2 - p1
+    length = float(np.hypot(*v))
+    if not np.isfinite(length) or length < 20.0:
+        return None
+    diagonal = float(np.hypot(*gray.shape[:2]))
+    sag_max = min(LENS_BOW_MAX * length * length / diagonal, 0.2 * length)
+    if sag_max < MIN_BOW_PX:
+        return None
+    d = v / length
+    n = np.array([-d[1], d[0]])
+    turn = float(np.degrees(4.0 * sag_max / length))     # the steepest the curve gets against the chord
+    e = _candidate_edge_points(gray, p1, p2, d, n, length, search_px + sag_max, sigma, min_contrast,
+                               max_angle_deg + turn)
+    if e is None or len(e.t) < 12:
+        return None
+    u = e.t / length
+    coef = _ransac_curve(u, e.s, e.mag, length, search_px, sag_max)
+    if coef is None:
+        return None
+    coef, inl = _refine_curve(u, e.s, coef)
+    if coef is None:
+        return None
+    nb = max(1, int(np.ceil(length)))
+    coverage = np.unique(np.clip(np.floor(e.t[inl]).astype(int), 0, nb - 1)).size / nb
+    r0, r1 = (float(np.polynomial.polynomial.polyval(x, coef)) for x in (0.0, 1.0))
+    if int(inl.sum()) < 12 or coverage < _CURVE_MIN_COVERAGE or max(abs(r0), abs(r1)) > search_px + 1.0:
+        return None
+    bow = bow_test(e.photo[inl], frame_diagonal_px=diagonal, corr_px=_EDGE_CORR_PX)
+    if bow is None or not bow.significant:
+        return None
+    q1, q2 = p1 + r0 * n, p2 + r1 * n
+    fit_rms = float(np.sqrt(np.mean((e.s[inl] - np.polynomial.polynomial.polyval(u[inl], coef)) ** 2)))
+    n_in = int(inl.sum())
+    reason = f"followed a curved edge ({n_in} points, {coverage:.0%} coverage); {bow_text(bow)}"
+    return SnapResult(q1, q2, True, reason, fit_rms, n_in, (abs(r0), abs(r1)), bow,
+                      edge_samples(e.photo[inl], q1, q2))
+
+
+def _ransac_curve(u, s, mag, length, search_px, sag_max):
+    """Coefficients (3,) of the parabola s = c0 + c1 u + c2 u² through three edge points (one per third of u in
+    [0, 1]) with the best score — per 1-px bin along the segment the strongest inlier (within _INLIER_TOL_PX) —
+    among those whose ends lie within ``search_px`` (+1) of the chord and whose sagitta is at most ``sag_max``;
+    None if there is none."""
+    thirds = [np.flatnonzero((u >= a) & (u < a + 1.0 / 3.0)) for a in (0.0, 1.0 / 3.0, 2.0 / 3.0)]
+    thirds[2] = np.flatnonzero(u >= 2.0 / 3.0)
+    if any(len(idx) == 0 for idx in thirds):
+        return None
+    rng = np.random.default_rng(12345)
+    pick = np.stack([idx[rng.integers(0, len(idx), _CURVE_HYPOTHESES)] for idx in thirds], axis=1)
+    U, S = u[pick], s[pick]
+    V = np.stack([np.ones_like(U), U, U * U], axis=-1)
+    ok = np.abs(np.linalg.det(V)) > 1e-9
+    if not ok.any():
+        return None
+    C = np.linalg.solve(V[ok], S[ok][..., None])[..., 0]
+    r0, r1, sag = C[:, 0], C.sum(axis=1), -0.25 * C[:, 2]
+    C = C[(np.abs(r0) <= search_px + 1.0) & (np.abs(r1) <= search_px + 1.0) & (np.abs(sag) <= sag_max)]
+    nb = max(1, int(np.ceil(length)))
+    tbin = np.clip(np.floor(u * length).astype(int), 0, nb - 1)
+    binmax = np.zeros(nb)
+    best, best_score = None, -1.0
+    for c in C:
+        inl = np.abs(s - (c[0] + u * (c[1] + u * c[2]))) <= _INLIER_TOL_PX
+        binmax[:] = 0.0
+        np.maximum.at(binmax, tbin[inl], mag[inl])
+        score = binmax.sum()
+        if score > best_score:
+            best_score, best = score, c
+    return best
+
+
+def _refine_curve(u, s, coef):
+    """Tukey-weighted polynomial fits of the offsets ``s`` (M,) along ``u`` (M,), starting from ``coef`` and
+    narrowing the band of points taken (degree 2, then 4 when the points reach both tenths of the segment's ends).
+    Returns (coefficients (deg + 1,), inliers (M,) within _INLIER_TOL_PX) or (None, None)."""
+    c = np.asarray(coef, dtype=np.float64)
+    for deg, band in ((2, 1.5), (2, 1.0), (4, 1.0), (4, _INLIER_TOL_PX)):
+        sel = np.abs(s - np.polynomial.polynomial.polyval(u, c)) <= band
+        if deg == 4 and not (np.any(sel & (u < 0.1)) and np.any(sel & (u > 0.9)) and sel.sum() >= 40):
+            continue
+        if sel.sum() < 3 * (deg + 1) + 2:
+            return None, None
+        fit = _irls_quadratic(np.vander(u[sel], deg + 1, increasing=True), s[sel])
+        if fit is None:
+            return None, None
+        c = fit[0]
+    return c, np.abs(s - np.polynomial.polynomial.polyval(u, c)) <= _INLIER_TOL_PX
 
 
 # --- bpy Image wrapper (duck-typed: no bpy import needed) -------------------------------------------------
@@ -550,23 +790,25 @@ def snap_on_image(image, p1, p2, **kw) -> SnapResult:
     return refine_segment(image_array(image), p1, p2, **kw)
 
 
-def edge_bow(image: np.ndarray, p1, p2, *, band_px: float = 4.0, sigma: float = 1.0,
+def edge_bow(image: np.ndarray, p1, p2, *, lens=None, band_px: float = 4.0, sigma: float = 1.0,
              min_contrast: float = 0.04) -> Bow | None:
     """The :func:`bow_test` of the image edge along a line already drawn (or snapped) from ``p1`` to ``p2``.
 
     image: (H, W) gray or (H, W, C) colour float array, row 0 = top. The edge points within ``band_px`` of the
-    segment whose gradient is nearly perpendicular to it are tested. None when there are too few of them.
+    segment whose gradient is nearly perpendicular to it are tested. ``lens``: the photo's lens (a
+    ``solver.Intrinsics`` with distortion): the edge points along the curve it makes of the segment are tested
+    undistorted (a bow left means the coefficients are off). None when there are too few of them.
     """
     img = np.asarray(image)
-    p1 = np.asarray(p1, dtype=np.float64).reshape(2)
-    p2 = np.asarray(p2, dtype=np.float64).reshape(2)
+    warp = _Warp(lens)
+    p1, p2 = warp.straight(np.asarray([p1, p2], dtype=np.float64).reshape(2, 2))
     v = p2 - p1
     length = float(np.hypot(*v))
     if not np.isfinite(length) or length < 6.0:
         return None
     d = v / length
     n = np.array([-d[1], d[0]])
-    found = _candidate_edge_points(img, p1, p2, d, n, length, band_px, sigma, min_contrast, 12.0)
-    if found is None or len(found[0]) < 8:
+    found = _candidate_edge_points(img, p1, p2, d, n, length, band_px, sigma, min_contrast, 12.0, warp)
+    if found is None or len(found.xy) < 8:
         return None
-    return _bow_near_line(found[0], p1, d, p1, p2, band_px, float(np.hypot(*img.shape[:2])))
+    return _bow_near_line(found.xy, p1, d, p1, p2, band_px, float(np.hypot(*img.shape[:2])))

@@ -7,10 +7,13 @@ item the only selected and active one; deleting, adding and moving points, solvi
 :func:`bowed_lines` says which paired lines curve on the photo (the solve report and the Solve panel).
 """
 
+import numpy as np
+
 from ...solver import SolverError
+from ...solver.distortion import undistort
 from .. import headless, snapping
 from ..overlay.common import image_to_region
-from ..properties import LinePoseError, new_uid
+from ..properties import LensError, LinePoseError, lens_intrinsics, new_uid, photo_distortion
 from . import hit
 
 LIVE_MIN_PAIRS = 4       # live solve waits for this many enabled pairs (lines + points)
@@ -131,22 +134,49 @@ def move_point(photo, uid, p, size):
     headless.set_point_2d(photo, point_index(photo, uid), (min(max(x, 0.0), size[0]), min(max(y, 0.0), size[1])))
 
 
+def photo_lens(photo):
+    """The photo's lens for snapping and the bow checks: a ``solver.Intrinsics`` with the current distortion
+    (``properties.lens_intrinsics``), or None for a pinhole lens or coefficients that cannot be used."""
+    try:
+        K = lens_intrinsics(photo)
+    except (LensError, LinePoseError, SolverError):
+        return None
+    return K if K.has_distortion else None
+
+
+def snap_result(photo, line):
+    """:func:`snapping.snap_on_image` of the line on the photo through the photo's lens (ValueError: no pixels)."""
+    return snapping.snap_on_image(photo.image, tuple(line.p1), tuple(line.p2), lens=photo_lens(photo))
+
+
+def apply_snap(line, res) -> None:
+    """A snap result into the line: its ends and samples when it snapped; else the samples are dropped (a line
+    kept as drawn is measured by its two ends)."""
+    if res.snapped:
+        headless.set_line_samples(line, res.samples if res.samples is not None else [res.p1, res.p2])
+        line.p1, line.p2 = tuple(res.p1), tuple(res.p2)
+    else:
+        line.samples.clear()
+
+
 def snap_line(scene, photo, line, warn=None):
-    """Snap a line of ``photo`` to the nearest image edge if Scene.linepose.snap_edges. Returns the reason text;
-    ``warn(text)`` is called too when the line was kept as drawn or its edge bows (worth a report)."""
+    """Snap a line of ``photo`` to the nearest image edge (through the photo's lens, or along a curve) if
+    Scene.linepose.snap_edges; the edge points become the line's samples. Returns the reason text; ``warn(text)``
+    is called too when the line was kept as drawn or its edge bows (worth a report). Without snapping the line's
+    samples are dropped (it is measured by its ends)."""
     if not scene.linepose.snap_edges or photo.image is None:
+        line.samples.clear()
         return ""
     try:
-        res = snapping.snap_on_image(photo.image, tuple(line.p1), tuple(line.p2))
+        res = snap_result(photo, line)
     except ValueError as exc:
         return str(exc)
+    apply_snap(line, res)
     if res.snapped:
-        line.p1 = tuple(res.p1)
-        line.p2 = tuple(res.p2)
         msg = f"line {line.uid} {res.reason}, moved {max(res.shift_px):.1f} px"
     else:
         msg = f"line {line.uid} kept as drawn: {res.reason}"
-    if warn is not None and (not res.snapped or snapping.bow_text(res.bow)):
+    if warn is not None and (not res.snapped or snapping.bow_text(res.bow) or "still bows" in res.reason):
         warn(msg)
     return msg
 
@@ -176,29 +206,39 @@ def live_solve(scene, photo):
 
 # --- lines that curve on the photo ---------------------------------------------------------------------------
 
-_BOWS = {}             # (image name, size, line ends) -> snapping.Bow | None: values, not object identities
+_BOWS = {}             # (image, size, line ends, samples, lens) -> snapping.Bow | None: values, not identities
 _BOWS_MAX = 2048
 
 
 def _has_lens_distortion(photo) -> bool:
-    """True once the photo's lens has distortion coefficients (issue 10: ``k1..k3`` typed or applied, or
-    ``solved_k1..k3`` estimated by the last solve): its straight lines are then expected to curve on the photo
-    (the check would need the undistorted points)."""
-    names = ("k1", "k2", "k3") + (("solved_k1", "solved_k2", "solved_k3") if getattr(photo, "solved", False) else ())
-    return any(abs(getattr(photo, k, 0.0)) > 0.0 for k in names)
+    """True once the photo's lens has distortion coefficients (issue 10: ``k1..k3`` typed, copied or applied, or
+    estimated by the last solve): its straight lines are then expected to curve on the photo, and what is checked
+    is the bow left once they are undistorted."""
+    return any(abs(v) > 0.0 for v in photo_distortion(photo))
 
 
-def line_bow(photo, line, compute=True):
+def _bow_of(photo, line, lens):
+    """The bow of the line: through a lens, of its undistorted samples (or, without samples, of the edge points
+    along the curve the lens makes of it); on a pinhole photo, of the edge points along it."""
+    samples = headless.line_samples(line)
+    if lens is not None and len(samples) >= 5:
+        return snapping.bow_test(undistort(lens, samples), frame_diagonal_px=float(np.hypot(lens.width, lens.height)))
+    try:
+        return snapping.edge_bow(snapping.image_array(photo.image), tuple(line.p1), tuple(line.p2), lens=lens)
+    except ValueError:              # the image has no pixels
+        return None
+
+
+def line_bow(photo, line, compute=True, lens=None):
     """The :class:`snapping.Bow` of the photo edge along the 2D ``line`` (None: no edge points there, or not
-    computed yet when ``compute`` is False). Cached by the image and the line's ends."""
+    computed yet when ``compute`` is False); ``lens``: the photo's distorting lens (:func:`photo_lens`), the bow
+    is then that of the undistorted line. Cached by the image, the line's ends and samples, and the lens."""
     img = photo.image
-    key = (img.name_full, tuple(img.size), tuple(round(v, 3) for v in (*line.p1, *line.p2)))
+    key = (img.name_full, tuple(img.size), tuple(round(v, 3) for v in (*line.p1, *line.p2)),
+           len(line.samples), None if lens is None else (lens.fx, lens.cx, lens.cy, lens.distortion))
     if key in _BOWS or not compute:
         return _BOWS.get(key)
-    try:
-        bow = snapping.edge_bow(snapping.image_array(img), tuple(line.p1), tuple(line.p2))
-    except ValueError:              # the image has no pixels
-        bow = None
+    bow = _bow_of(photo, line, lens)
     if len(_BOWS) >= _BOWS_MAX:
         _BOWS.pop(next(iter(_BOWS)))
     _BOWS[key] = bow
@@ -207,33 +247,43 @@ def line_bow(photo, line, compute=True):
 
 def bowed_lines(photo, compute=True):
     """[(pair number, Bow)] of the enabled pairs whose 2D line bows on the photo (a significant
-    :func:`snapping.bow_test`: the lens is not pinhole there), largest bow first. Empty when the photo has no
-    image or its lens already has distortion coefficients. ``compute`` False: only lines already checked."""
-    if photo.image is None or photo.image.size[0] <= 0 or _has_lens_distortion(photo):
+    :func:`snapping.bow_test`: the lens is not pinhole there), largest bow first. Once the photo's lens has
+    distortion coefficients, the bow left once the line is undistorted (its samples, else its edge points): none
+    when the coefficients are right. Empty when the photo has no image. ``compute`` False: only lines already
+    checked."""
+    if photo.image is None or photo.image.size[0] <= 0:
         return []
+    lens = photo_lens(photo) if _has_lens_distortion(photo) else None
+    if lens is None and _has_lens_distortion(photo):
+        return []                   # coefficients that cannot be used: the solve says so
     lines = {ln.uid: ln for ln in photo.lines_2d}
     out = []
     for i, pair in enumerate(photo.pairs):
         line = lines.get(pair.line_2d_uid)
         if not pair.enabled or line is None:
             continue
-        bow = line_bow(photo, line, compute)
+        bow = line_bow(photo, line, compute, lens)
         if bow is not None and bow.significant:
             out.append((i + 1, bow))
     return sorted(out, key=lambda nb: -abs(nb[1].sagitta_px))
 
 
-def bow_advice(bowed, can_estimate: bool) -> str:
-    """The solve report's words for :func:`bowed_lines` ("" if none). ``can_estimate``: the photo can estimate
-    its lens distortion (issue 10)."""
+def bow_advice(bowed, can_estimate: bool, undistorted: bool = False) -> str:
+    """The solve report's words for :func:`bowed_lines` ("" if none). ``can_estimate``: Estimate Distortion can
+    do more than it does now (so the advice points at it); ``undistorted``: the photo's lens already has
+    distortion coefficients (the bows are what is left once the lines are undistorted)."""
     if not bowed:
         return ""
     numbers = ", ".join(str(n) for n, _b in sorted(bowed, key=lambda nb: nb[0])[:6]) + (" …" if len(bowed) > 6 else "")
     worst = max(abs(b.sagitta_px) for _n, b in bowed)
-    what = f"the lines of pair{'s' if len(bowed) > 1 else ''} {numbers} bow up to {worst:.1f} px: the lens distorts"
-    if can_estimate:
-        return f"{what}, estimate its distortion and solve again"
-    return f"{what}, the pose may be off"
+    pairs = f"pair{'s' if len(bowed) > 1 else ''} {numbers}"
+    if undistorted:
+        what = f"the lines of {pairs} still bow up to {worst:.1f} px once undistorted: the distortion is off"
+        todo = "set Estimate Distortion (Intrinsics) to k1 + k2 and solve again"
+    else:
+        what = f"the lines of {pairs} bow up to {worst:.1f} px: the lens distorts"
+        todo = "set Estimate Distortion (Intrinsics) to k1 and solve again"
+    return f"{what}, {todo}" if can_estimate else f"{what}, the pose may be off"
 
 
 def clear_bows() -> None:
@@ -247,14 +297,36 @@ _SNAP_INDICES = ("active_line_2d_index", "active_pair_index", "active_point_inde
 
 
 def _item_state(item):
+    """(key, value) of every property of a collection item; a collection in it (a 2D line's samples) as a tuple
+    of its items' states."""
     out = []
     for prop in item.bl_rna.properties:
         key = prop.identifier
-        if key in ("rna_type",) or prop.is_readonly:
+        if key == "rna_type":
+            continue
+        if prop.type == 'COLLECTION':
+            out.append((key, _Items(tuple(_item_state(sub) for sub in getattr(item, key)))))
+            continue
+        if prop.is_readonly:
             continue
         value = getattr(item, key)
         out.append((key, tuple(value) if getattr(prop, "is_array", False) else value))
     return tuple(out)
+
+
+class _Items(tuple):
+    """The states of the items of a collection inside an item (restored by adding them again)."""
+
+
+def _set_state(item, state):
+    for key, value in state:
+        if isinstance(value, _Items):
+            coll = getattr(item, key)
+            coll.clear()
+            for sub in value:
+                _set_state(coll.add(), sub)
+        else:
+            setattr(item, key, value)
 
 
 def snapshot(photo):
@@ -270,8 +342,6 @@ def restore(photo, snap):
         coll = getattr(photo, name)
         coll.clear()
         for state in states:
-            it = coll.add()
-            for key, value in state:
-                setattr(it, key, value)
+            _set_state(coll.add(), state)
     for key, value in zip(_SNAP_INDICES, indices):
         setattr(photo, key, value)

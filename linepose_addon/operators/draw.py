@@ -33,10 +33,20 @@ The operator keeps the current mode and the history and passes each event to the
 
 import bpy
 
-from .. import editors, snapping
+from .. import editors
 from ..linetool import keys, state
 from ..linetool.history import History
-from ..linetool.photo import delete_line, hit_test, hit_test_point, live_solve, restore, snap_line, snapshot
+from ..linetool.photo import (
+    apply_snap,
+    delete_line,
+    hit_test,
+    hit_test_point,
+    live_solve,
+    restore,
+    snap_line,
+    snap_result,
+    snapshot,
+)
 from ..linetool.state import STATE
 from ..properties import active_photo
 from . import draw_modes, poll_photo
@@ -196,11 +206,11 @@ class LINEPOSE_OT_snap_line_2d(bpy.types.Operator):
             self.report({'ERROR'}, "No active 2D line")
             return {'CANCELLED'}
         line = photo.lines_2d[i]
-        res = snapping.snap_on_image(photo.image, tuple(line.p1), tuple(line.p2))
+        res = snap_result(photo, line)
         if not res.snapped:
             self.report({'WARNING'}, f"Line kept as drawn: {res.reason}")
             return {'CANCELLED'}
-        line.p1, line.p2 = tuple(res.p1), tuple(res.p2)
+        apply_snap(line, res)
         self.report({'INFO'}, f"Snapped: moved {max(res.shift_px):.2f} px ({res.reason})")
         redraw(context)
         return {'FINISHED'}

@@ -6,6 +6,7 @@ from bpy.props import BoolProperty
 
 from .. import headless
 from ..linetool.photo import bow_advice, bowed_lines
+from ..properties import photo_distortion
 from . import USER_ERRORS, has_enabled_pairs, poll_photo, report_error
 
 
@@ -36,8 +37,11 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
         n = len(res.inliers) + len(res.point_inliers)   # photo.n_inliers counts lines + points
         focal = f", f {res.intrinsics.fx:.1f} px" if photo.estimate_focal else ""
         msg = f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}"
-        # a small RMS does not tell a curved lens: the lines' own edges do (issue 14)
-        advice = bow_advice(bowed_lines(photo), hasattr(photo, "estimate_distortion"))
+        # a small RMS does not tell a curved lens: the lines' own edges do (issue 14); once the lens has
+        # coefficients, what is checked is the bow left in the undistorted lines (issue 10)
+        undistorted = any(photo_distortion(photo))
+        advice = bow_advice(bowed_lines(photo), photo.estimate_distortion != ('K1K2' if undistorted else 'K1'),
+                            undistorted)
         self.report({'WARNING'} if advice else {'INFO'}, f"{msg}; {advice}" if advice else msg)
         return {'FINISHED'}
 

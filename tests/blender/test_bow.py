@@ -179,11 +179,13 @@ def test_solve_report_warns_when_paired_lines_bow(linepose, scene, chess_photo, 
     out = capfd.readouterr().out
     bowed = lt.bowed_lines(photo, compute=False)            # what the Solve found, as the panel reads it
     assert len(bowed) >= 4
-    assert "Warning: Solved: RMS" in out and "bow up to" in out and "pose" in out, out
+    assert "Warning: Solved: RMS" in out and "bow up to" in out and "Estimate Distortion" in out, out
     numbers = [n for n, _b in bowed]
     assert f"the lines of pairs {', '.join(str(n) for n in sorted(numbers)[:3])}" in out
-    # once the photo's lens has distortion coefficients (issue 10), bowing lines are expected: no warning
-    assert lt.bow_advice(bowed, can_estimate=True).endswith("estimate its distortion and solve again")
+    # the advice points at Estimate Distortion (issue 10); without it, at the pose
+    assert lt.bow_advice(bowed, can_estimate=True).endswith("set Estimate Distortion (Intrinsics) to k1 and solve again")
+    assert lt.bow_advice(bowed, can_estimate=False).endswith("the pose may be off")
+    assert "still bow" in lt.bow_advice(bowed, can_estimate=True, undistorted=True)
     assert lt.bow_advice([], can_estimate=True) == ""
 
 
