@@ -17,7 +17,18 @@ Prints, with every baseline measured in the same run:
    (texels within ``--seam-px`` of a single-photo coverage boundary inside the other photo's coverage) next to
    the PSNR of the whole bake;
 4. speed: projection + bake of one photo at ``--speed-size``² vs a plain Cycles EMIT bake of the same object at
-   the same size (median of ``--repeat``); target <= 1.5x.
+   the same size (median of ``--repeat``); target <= 1.5x;
+5. several photos, one texture: the two photos with the second one darkened and its white balance shifted by
+   ``--gains`` (linear RGB, saved as an 8-bit PNG), baked by today's blend (the Cycles bake of the live projection
+   material: plain weighted blend, no leveling), by LinePose's bake with leveling off and with leveling on (the
+   default), and the equal-exposure bakes. Per bake: seam ΔE — the mean CIELAB ΔE (1976) between 4-neighbour
+   texels whose dominant photo differs (largest blending weight; for today's blend the node group's Weight),
+   minus the same on the true texture ("excess"); PSNR against the true texture after one global per-channel
+   gain fitted by least squares in linear RGB (the overall exposure and white balance are the reference
+   photo's, arbitrary); coverage; the gains found. Targets: seam ΔE excess <= 25 % of today's blend's on the
+   altered photos; PSNR within 0.5 dB of the equal-exposure bake; with equal exposures PSNR within 0.1 dB of
+   today's blend and the coverage identical; speed of projection + leveling + bake of the two photos at
+   ``--speed-size``² <= 2x a plain EMIT bake.
 """
 
 import argparse
@@ -48,7 +59,8 @@ def _args(argv):
                    help="world line of a pair: the whole mesh edge or only its visible piece")
     p.add_argument("--ml-reference", action="store_true",
                    help="also bake from the pose refined on the ML line cost (needs SciPy; reference only)")
-    p.add_argument("--sections", default="1234", help="which figures to measure, e.g. 14")
+    p.add_argument("--sections", default="12345", help="which figures to measure, e.g. 14")
+    p.add_argument("--gains", default="0.55,0.5,0.42", help="linear RGB gains of the altered second photo (5.)")
     p.add_argument("--sample", default=SAMPLE, help="sample folder (made by make_sample.py)")
     p.add_argument("--out", default=None, help="folder for the baked PNGs (default: a temporary folder)")
     return p.parse_args(argv[1:])
@@ -65,6 +77,8 @@ def main(argv):
         bench.occlusion(r_true, visible, hidden)
         bench.two_photos(r_true, B_true)
         bench.speed()
+        if "5" in a.sections:
+            bench.several_photos()
         print(f"\noutputs in {bench.out}", flush=True)
     return 0
 
@@ -89,7 +103,6 @@ class Bench:
         import bpy  # (after isolated_user_dirs)
         import make_sample
         import numpy as np
-        from mathutils import Matrix
 
         self.a, self.bpy, self.np, self.make_sample = a, bpy, np, make_sample
         mod = addon.__name__ + ".linepose_addon."
@@ -108,17 +121,7 @@ class Bench:
         self.N = N = a.size
         self.T = self.load_rgb(os.path.join(SAMPLE, truth["texture"]), N)
 
-        # --- true cameras and photos
-        self.true_views = {}
-        for name, c in truth["cameras"].items():
-            cd = bpy.data.cameras.new("true " + name)
-            cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
-            cam = bpy.data.objects.new("true " + name, cd)
-            scene.collection.objects.link(cam)
-            cam.matrix_world = Matrix(c["matrix_world"])
-            img = bpy.data.images.load(os.path.join(SAMPLE, c["photo"]))
-            self.true_views[name] = self.projection.PhotoView(name="true " + name, image=img, camera=cam)
-        bpy.context.view_layer.update()
+        self.true_views = true_views(self.projection, SAMPLE, truth, prefix="true ")
 
         # --- per-texel world positions (Cycles POSITION bake) and the true visibility by ray casting
         self.bvh = make_sample.scene_bvh(occluders)
@@ -230,7 +233,7 @@ class Bench:
         # baseline: UV Project modifier through the true camera, baked the same way
         base_share, base_cov = float("nan"), float("nan")
         if "2" in self.a.sections:
-            base_share, base_cov = uv_project_baseline(self.bpy, self.np, self.bake, self.scene, self.obj,
+            base_share, base_cov = uv_project_baseline(self.bpy, self.np, self.scene, self.obj,
                                                        self.true_views["photo"], self.N, facing_hidden,
                                                        self.islands)
         print("\n2. occluded texels painted (photo 1, true camera; truth by ray casting):")
@@ -275,7 +278,7 @@ class Bench:
             t_bake.append(bake_only)
         m_lp, m_base = (statistics.median(t_lp), statistics.median(t_base)) if t_lp else (float("nan"), 1.0)
         print(f"\n4. speed at {S}x{S}, one photo (median of {a.repeat}):")
-        print(f"   LinePose projection + bake (depth map, nodes, EMIT bake, PNG): {m_lp:.2f} s "
+        print(f"   LinePose projection + bake (depth map, texels, PNG): {m_lp:.2f} s "
               f"(runs: {', '.join(f'{x:.2f}' for x in t_lp)})")
         print(f"   plain Cycles EMIT bake of the same object + 8-bit PNG save: {m_base:.2f} s "
               f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); the bake operator alone: "
@@ -284,6 +287,211 @@ class Bench:
         print(f"   ratio {m_lp / m_base:.2f}x of the medians, {best:.2f}x of the fastest runs (the CPU is shared: "
               f"the fastest run is the least disturbed) (target <= 1.5x) -> "
               f"{'PASS' if m_lp / m_base <= 1.5 else 'FAIL'}")
+
+    # === 5. several photos =============================================================================
+    def several_photos(self):
+        """Section 5: today's blend, LinePose without and with leveling, on equal and altered exposures."""
+        a, bake = self.a, self.bake
+        gains = tuple(float(v) for v in a.gains.split(","))
+        v1, v2 = self.true_views["photo"], self.true_views["photo2"]
+        altered = self.projection.PhotoView(
+            name=v2.name, camera=v2.camera,
+            image=altered_photo(self.bpy, self.np, bake, v2, gains, os.path.join(self.out, "photo2_altered.png")))
+        L_true = lab(self.np, bake.srgb_decode(self.T))
+        rows = {}
+        for which, views in (("equal", [v1, v2]), ("altered", [v1, altered])):
+            for label, bake_fn in ((TODAY, self.today_blend), (OFF, self.linepose_bake), (NEW, self.linepose_bake)):
+                rows[(label, which)] = bake_fn(views, label, which)
+        print(f"\n5. several photos, one texture (true cameras, {self.N}x{self.N}; 'altered': photo2 "
+              f"x({', '.join(map(str, gains))}) in linear RGB, saved as an 8-bit PNG):")
+        print("   bake                            photos   seam_dE  truth  excess  pairs  PSNR_1gain  coverage_%"
+              "  gains")
+        res = {}
+        for (label, which), (lin, covered, dom, lev) in rows.items():
+            de_b, de_t, n_pairs = seam_delta_e(self.np, lab(self.np, lin), L_true, dom, covered & self.islands)
+            p, _g = psnr_one_gain(self.np, bake, lin, self.T, covered)
+            res[(label, which)] = (de_b - de_t, p, covered)
+            g = lev.summary() if lev is not None and lev.photos[0].status != "off" else "-"
+            print(f"   {label:31s} {which:8s} {de_b:7.3f} {de_t:6.3f} {de_b - de_t:7.3f} {n_pairs:6d}  {p:9.2f}  "
+                  f"{100 * covered.sum() / self.islands.sum():9.2f}   {g}")
+        self.several_verdicts(res)
+        self.speed_several([v1, altered])
+
+    def today_blend(self, views, _label, _which):
+        """Today's blend: the Cycles bake of the live projection material, its dominant photo the one with the
+        largest node-group Weight."""
+        lin = cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, self.N)
+        w = cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, self.N, with_weights=True)
+        covered = self.islands & (lin[..., 0] < SENTINEL * 0.5)
+        return lin, covered, self.np.where(covered, self.np.argmax(w, axis=0), -1), None
+
+    def linepose_bake(self, views, label, which):
+        bake = self.bake
+        if label == OFF:
+            plain = self.projection.ProjectionOptions(sharpness=1.0, handover=0.0)  # the live material's blend
+            opt = bake.BakeOptions(size=self.N, projection=plain, leveling=bake.LevelOptions(enabled=False))
+        else:
+            opt = bake.BakeOptions(size=self.N, leveling=bake.LevelOptions(reference=views[0].name))
+        r = bake.bake_photos(self.scene, self.obj, views, os.path.join(self.out, f"five_{which}_{label[:8]}.png"),
+                             opt)
+        return r.linear, r.covered, r.dominant, r.leveling
+
+    def several_verdicts(self, res):
+        ex_t, ex_n = res[(TODAY, "altered")][0], res[(NEW, "altered")][0]
+        print(f"   seam dE excess, altered photos: {ex_n:.3f} vs today's blend {ex_t:.3f} "
+              f"({100 * ex_n / ex_t:.0f} %; target <= 25 %) -> {'PASS' if ex_n <= 0.25 * ex_t else 'FAIL'}")
+        p_alt, p_eq, p_eq_t = res[(NEW, "altered")][1], res[(NEW, "equal")][1], res[(TODAY, "equal")][1]
+        print(f"   PSNR altered {p_alt:.2f} dB vs the equal-exposure bake {p_eq:.2f} dB: {p_alt - p_eq:+.2f} dB "
+              f"(target within 0.5 dB) -> {'PASS' if p_alt >= p_eq - 0.5 else 'FAIL'}")
+        cov_n, cov_t, cov_o = (res[(k, "equal")][2] for k in (NEW, TODAY, OFF))
+        print(f"   equal exposures: PSNR {p_eq:.2f} dB vs today's blend {p_eq_t:.2f} dB ({p_eq - p_eq_t:+.2f} dB, "
+              f"target >= -0.1) -> {'PASS' if p_eq >= p_eq_t - 0.1 else 'FAIL'}; coverage vs leveling off: "
+              f"{int((cov_n ^ cov_o).sum())} texels differ -> {'PASS' if not (cov_n ^ cov_o).any() else 'FAIL'}; "
+              f"vs the Cycles bake: {int((cov_n ^ cov_t).sum())} of {int(cov_t.sum())} differ (ties of the float32 "
+              "shader at the depth / view-angle thresholds)", flush=True)
+
+    def speed_several(self, views):
+        a, S = self.a, self.a.speed_size
+        t_new, t_base, t_today = [], [], []
+        for _ in range(a.repeat):
+            t = time.perf_counter()
+            self.bake.bake_photos(self.scene, self.obj, views, os.path.join(self.out, "speed5.png"),
+                                  self.bake.BakeOptions(size=S))
+            t_new.append(time.perf_counter() - t)
+            t_base.append(plain_emit_bake(self.bpy, self.scene, self.obj, S, os.path.join(self.out, "plain5.png"))[0])
+            if len(t_today) < 2:
+                t = time.perf_counter()
+                cycles_blend(self.bpy, self.np, self.projection, self.scene, self.obj, views, S)
+                t_today.append(time.perf_counter() - t)
+        m_new, m_base = statistics.median(t_new), statistics.median(t_base)
+        print(f"   speed at {S}x{S}, two photos (median of {a.repeat}): projection + leveling + bake + PNG "
+              f"{m_new:.2f} s (runs: {', '.join(f'{x:.2f}' for x in t_new)}); plain EMIT bake + PNG {m_base:.2f} s "
+              f"(runs: {', '.join(f'{x:.2f}' for x in t_base)}); today's Cycles blend of the two (bake only, "
+              f"{len(t_today)} runs) {statistics.median(t_today):.2f} s")
+        print(f"   ratio {m_new / m_base:.2f}x of the medians, {min(t_new) / min(t_base):.2f}x of the fastest runs "
+              f"(target <= 2x) -> {'PASS' if m_new / m_base <= 2.0 else 'FAIL'}", flush=True)
+
+
+TODAY, OFF, NEW = "today's blend (Cycles)", "LinePose, leveling off", "LinePose (leveling, selection)"
+
+
+def true_views(projection, sample_dir, truth, prefix=""):
+    """{camera name: PhotoView} of the sample's photos with their true cameras (added to the open scene)."""
+    import bpy
+    from mathutils import Matrix
+
+    views = {}
+    for name, c in truth["cameras"].items():
+        cd = bpy.data.cameras.new(prefix + name)
+        cd.lens, cd.sensor_width, cd.sensor_fit = c["lens_mm"], c["sensor_width_mm"], 'HORIZONTAL'
+        cam = bpy.data.objects.new(prefix + name, cd)
+        bpy.context.scene.collection.objects.link(cam)
+        cam.matrix_world = Matrix(c["matrix_world"])
+        img = bpy.data.images.load(os.path.join(sample_dir, c["photo"]))
+        views[name] = projection.PhotoView(name=prefix + name, image=img, camera=cam)
+    bpy.context.view_layer.update()
+    return views
+
+
+SENTINEL = 1000.0  # emitted by the Cycles bakes below where nothing is painted (colours are <= 1)
+
+
+def altered_photo(bpy, np, bake, view, gains, path, value=None):
+    """The view's photo times ``gains`` in linear RGB (or every pixel = the sRGB ``value``), written as an 8-bit
+    sRGB PNG at ``path`` and loaded."""
+    img = view.image
+    w, h = img.size
+    px = np.empty(w * h * 4, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, 4)
+    if value is None:
+        px[..., :3] = bake.srgb_bytes(bake.srgb_decode(px[..., :3].astype(np.float64)) * np.asarray(gains)) / 255.0
+    else:
+        px[..., :3] = value
+    px[..., 3] = 1.0
+    out = bpy.data.images.new("altered " + view.name, w, h, alpha=False)
+    out.pixels.foreach_set(px.ravel())
+    out.filepath_raw = path
+    out.file_format = 'PNG'
+    out.save()
+    bpy.data.images.remove(out)
+    return bpy.data.images.load(path)
+
+
+def cycles_blend(bpy, np, projection, scene, obj, views, size, with_weights=False):
+    """Today's blend: a Cycles EMIT bake of the live projection material (SENTINEL where no photo sees the
+    texel). Returns (size, size, 3) linear colours, or with ``with_weights`` (n, size, size) node-group weights."""
+    import make_sample
+
+    groups = projection.build_views(views)
+    outs = []
+    for k in (range(len(views)) if with_weights else [None]):
+        def build(nt, sock, k=k):
+            if k is None:
+                color, unc = projection.blend_nodes(nt, groups)
+                add = nt.nodes.new("ShaderNodeVectorMath")
+                add.operation = 'MULTIPLY_ADD'
+                nt.links.new(unc, add.inputs[0])
+                add.inputs[1].default_value = (SENTINEL,) * 3
+                nt.links.new(color, add.inputs[2])
+                nt.links.new(add.outputs[0], sock)
+            else:
+                g = nt.nodes.new("ShaderNodeGroup")
+                g.node_tree = groups[k]
+                comb = nt.nodes.new("ShaderNodeCombineXYZ")
+                nt.links.new(g.outputs["Weight"], comb.inputs[0])
+                nt.links.new(comb.outputs[0], sock)
+        mat = make_sample.emission_material("bench blend", build)
+        img = bpy.data.images.new("bench blend", size, size, alpha=True, float_buffer=True)
+        img.colorspace_settings.is_data = True
+        img.generated_color = (SENTINEL, SENTINEL, SENTINEL, 0.0)
+        make_sample.bake_into(scene, obj, mat, img, "EMIT", 16, "UVMap")
+        px = np.empty(size * size * 4, np.float32)
+        img.pixels.foreach_get(px)
+        outs.append(px.reshape(size, size, 4)[..., :3].copy() if k is None else px.reshape(size, size, 4)[..., 0])
+        bpy.data.materials.remove(mat)
+        bpy.data.images.remove(img)
+    for ng in groups:
+        for n in ng.nodes:
+            if getattr(n, "image", None) is not None and n.image.name.startswith(projection.DEPTH_PREFIX):
+                bpy.data.images.remove(n.image)
+        bpy.data.node_groups.remove(ng)
+    return np.stack(outs) if with_weights else outs[0]
+
+
+def lab(np, linear):
+    """CIELAB (D65) of linear sRGB / Rec. 709 colours (..., 3)."""
+    M = np.array([[0.4124564, 0.3575761, 0.1804375], [0.2126729, 0.7151522, 0.0721750],
+                  [0.0193339, 0.1191920, 0.9503041]])
+    xyz = np.asarray(linear, dtype=np.float64) @ M.T / np.array([0.95047, 1.0, 1.08883])
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(np.maximum(xyz, 0)), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]), 200 * (f[..., 1] - f[..., 2])], -1)
+
+
+def seam_delta_e(np, L_bake, L_true, dominant, covered):
+    """(mean ΔE76 of the bake, of the truth) over 4-neighbour texel pairs, both covered, whose dominant photos
+    differ; and the number of pairs."""
+    d_b, d_t = [], []
+    for axis in (0, 1):
+        a = [slice(None), slice(None)]
+        b = [slice(None), slice(None)]
+        a[axis], b[axis] = slice(0, -1), slice(1, None)
+        a, b = tuple(a), tuple(b)
+        m = covered[a] & covered[b] & (dominant[a] != dominant[b]) & (dominant[a] >= 0) & (dominant[b] >= 0)
+        d_b.append(np.linalg.norm(L_bake[a][m] - L_bake[b][m], axis=-1))
+        d_t.append(np.linalg.norm(L_true[a][m] - L_true[b][m], axis=-1))
+    d_b, d_t = np.concatenate(d_b), np.concatenate(d_t)
+    return float(d_b.mean()), float(d_t.mean()), len(d_b)
+
+
+def psnr_one_gain(np, bake, linear, T, mask):
+    """PSNR (sRGB codes in [0, 1]) of the bake against the true texture T after the per-channel gain that best
+    maps the bake's linear colours onto T's (least squares), and that gain."""
+    Tl = bake.srgb_decode(T[mask])
+    B = linear[mask].astype(np.float64)
+    g = np.sum(B * Tl, axis=0) / np.maximum(np.sum(B * B, axis=0), 1e-30)
+    enc = np.round(bake.srgb_encode(B * g) * 255) / 255
+    return 10 * np.log10(1.0 / max(float(np.mean((enc - T[mask]) ** 2)), 1e-12)), g
 
 
 def ml_refine(np, R, t, K, pairs):
@@ -362,7 +570,7 @@ def plain_emit_bake(bpy, scene, obj, size, path):
     return dt, t1 - t0
 
 
-def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands):
+def uv_project_baseline(bpy, np, scene, obj, view, size, hidden, islands):
     """Bake the photo through a UV Project modifier (true camera); returns (share of hidden texels painted,
     coverage of island texels)."""
     me = obj.data
@@ -374,7 +582,7 @@ def uv_project_baseline(bpy, np, bake, scene, obj, view, size, hidden, islands):
     mod.projectors[0].object = view.camera
     w, h = view.size
     mod.aspect_x, mod.aspect_y = w / h, 1.0
-    S = bake.SENTINEL
+    S = SENTINEL
 
     def build(nt, sock):
         uvn = nt.nodes.new("ShaderNodeUVMap")

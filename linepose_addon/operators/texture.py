@@ -4,7 +4,7 @@
 import os
 
 import bpy
-from bpy.props import BoolProperty, FloatVectorProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatVectorProperty, IntProperty, StringProperty
 
 from .. import bake, projection
 from ..properties import active_photo
@@ -108,6 +108,28 @@ class LINEPOSE_OT_remove_projection(bpy.types.Operator):
         return {'FINISHED'}
 
 
+_REFERENCE_ITEMS = []  # Blender needs the items of a dynamic enum kept alive by Python
+
+
+def _reference_items(_self, context):
+    scene = context.scene if context is not None else None
+    names = [p.name for p in scene.linepose.photos if p.camera is not None] if scene is not None else []
+    _REFERENCE_ITEMS[:] = [('ACTIVE', "Active Photo", "Keep the colours of the active photo")] + [
+        (n, n, f"Keep the colours of {n}; level the others to it") for n in names]
+    return _REFERENCE_ITEMS
+
+
+def _reference(context, choice: str, views) -> str | None:
+    """The name of the reference photo among ``views`` (the active photo for 'ACTIVE', if it is baked)."""
+    names = [v.name for v in views]
+    if choice != 'ACTIVE':
+        return choice
+    settings = context.scene.linepose
+    i = settings.active_photo_index
+    active = settings.photos[i].name if 0 <= i < len(settings.photos) else None
+    return active if active in names else None
+
+
 class LINEPOSE_OT_bake_texture(bpy.types.Operator):
     """Bake the projected photo(s) into the active mesh's UV layout and save the texture as PNG"""
 
@@ -133,6 +155,11 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
     apply_material: BoolProperty(name="Use Baked Texture", default=False,
                                  description="Afterwards give the mesh a material showing the baked texture "
                                              "(otherwise its original materials are kept)")
+    level: BoolProperty(name="Level Colours", default=True,
+                        description="Bring the photos to one exposure and white balance (from the surface they "
+                                    "share) and level the seams between them before blending")
+    reference: EnumProperty(name="Reference", items=_reference_items,
+                            description="The photo whose colours are kept; the others are levelled to it")
     as_job: BoolProperty(default=False, options={'HIDDEN', 'SKIP_SAVE'},
                          description="Run as a job with progress (set when started from the UI)")
 
@@ -158,10 +185,15 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
             self.report({'ERROR'}, "Choose a file name for the baked texture")
             return {'CANCELLED'}
         mask = os.path.splitext(path)[0] + "_mask.png" if self.save_mask else None
+        try:
+            views = _views(context, self.all_photos)
+            level = bake.LevelOptions(enabled=self.level, reference=_reference(context, self.reference, views))
+        except USER_ERRORS as exc:
+            return report_error(self, exc)
         opt = bake.BakeOptions(size=self.size, margin=self.margin, fill_color=tuple(self.fill_color),
-                               smart_uv=self.smart_uv, mask_path=mask)
+                               smart_uv=self.smart_uv, mask_path=mask, leveling=level)
         if self.as_job and context.window is not None:
-            return self._start_job(context, obj, path, opt)
+            return self._start_job(context, obj, views, path, opt)
         wm = context.window_manager
         wm.progress_begin(0, 100)
 
@@ -169,34 +201,46 @@ class LINEPOSE_OT_bake_texture(bpy.types.Operator):
             wm.progress_update(int(100 * fraction))
 
         try:
-            views = _views(context, self.all_photos)
             res = bake.bake_photos(context.scene, obj, views, path, opt, progress=on_progress)
         except USER_ERRORS as exc:
             return report_error(self, exc)
         finally:
             wm.progress_end()
-        self.report({'INFO'}, self._done(obj, res, len(views), self.apply_material))
+        self.report(*self._done(obj, res, views, self.apply_material))
         return {'FINISHED'}
 
-    def _start_job(self, context, obj, path, opt):
-        """The bake as a job: depth maps, Cycles' bake as Blender's own job (its progress bar; Esc cancels),
-        writing; the result report comes last."""
-        try:
-            views = _views(context, self.all_photos)
-        except USER_ERRORS as exc:
-            return report_error(self, exc)
+    def _start_job(self, context, obj, views, path, opt):
+        """The bake as a job (``bake.bake_steps``): texels, each photo, leveling, blend, writing, with progress
+        in the status bar; Esc cancels and leaves nothing behind; the result report comes last."""
         apply, done = self.apply_material, LINEPOSE_OT_bake_texture._done  # (the operator is gone at the end)
         progress.start("Bake Texture", bake.bake_steps(context.scene, obj, views, path, opt),
-                       lambda res: ({'INFO'}, done(obj, res, len(views), apply)))
+                       lambda res: done(obj, res, views, apply))
         return {'FINISHED'}
 
     @staticmethod
-    def _done(obj, res, n_views, apply_material):
-        """After the bake: the material if asked for; the report."""
+    def _done(obj, res, views, apply_material):
+        """After the bake: the material if asked for; the report (type set, message): the bake and each photo's
+        gains, a warning when a photo could not be levelled."""
         if apply_material:
             bake.textured_material(obj, res.image, res.uv_map)
-        return (f"Baked {n_views} photo(s) into {res.path}: {100 * res.coverage:.1f} % of the texels covered, "
-                f"{res.seconds:.1f} s")
+        msg = (f"Baked {len(views)} photo(s) into {res.path}: {100 * res.coverage:.1f} % of the texels covered, "
+               f"{res.seconds:.1f} s")
+        lev = res.leveling
+        if len(views) > 1:
+            msg += ". Colours not levelled" if all(p.status == "off" for p in lev.photos) else ". " + lev.summary()
+        left = [p for p in lev.photos if p.status not in ("reference", "levelled", "anchor", "off")]
+        return ({'WARNING'} if left and len(views) > 1 else {'INFO'}), msg
+
+    def draw(self, _context):
+        layout = self.layout
+        layout.use_property_split = True
+        for prop in ("size", "margin", "all_photos", "fill_color", "smart_uv", "save_mask", "apply_material"):
+            layout.prop(self, prop)
+        col = layout.column(heading="Several Photos")
+        col.prop(self, "level")
+        sub = col.column()
+        sub.active = self.level and self.all_photos
+        sub.prop(self, "reference")
 
 
 def default_bake_path(context, obj) -> str:

@@ -17,8 +17,8 @@ into OUTDIR/photos) and a grid mesh of the board. Every step is a real click, dr
    through the camera, its frame fitted beside the sidebar;
 6. Project Photo; Bake Texture: the file browser opens beside the photo (the .blend is unsaved) with the name
    Board_photo.png; the 2048 px bake runs as a job: the UI keeps running (a timer's ticks are recorded), the
-   status bar shows LinePose's step and Blender's bake progress, and LinePose's report comes last;
-7. Bake Texture again, Esc while Cycles bakes: cancelled, no file, nothing changed.
+   status bar shows LinePose's step and its progress, and LinePose's report comes last;
+7. Bake Texture again, Esc while the photo is evaluated: cancelled, no file, nothing changed.
 
 Screenshots go to OUTDIR (look at them); OUTDIR/ux.json holds what was measured; "GUI-UX-DONE" at the end.
 """
@@ -104,7 +104,8 @@ def camera_fit(v3d, cam):
 def data_fingerprint():
     return {"images": sorted(i.name for i in bpy.data.images), "materials": sorted(m.name for m in bpy.data.materials),
             "groups": sorted(g.name for g in bpy.data.node_groups), "engine": bpy.context.scene.render.engine,
-            "slots": [s.material.name if s.material else None for s in bpy.data.objects["Board"].material_slots]}
+            "slots": [s.material.name if s.material else None for s in bpy.data.objects["Board"].material_slots],
+            "uv": [u.name for u in bpy.data.objects["Board"].data.uv_layers]}
 
 
 def screen_of(reg, size, px):
@@ -307,7 +308,7 @@ def bake_job(v3d):
     ticks = []
 
     def tick():
-        ticks.append((time.perf_counter(), bpy.app.is_job_running('OBJECT_BAKE'), _job_step()))
+        ticks.append((time.perf_counter(), mod("operators.progress").running(), _job_step()))
         return None if ST.get("bake_done") else 0.2
     bpy.app.timers.register(tick, first_interval=0.2)
     yield from guilib.choose_file(out, size=2048, margin=8)
@@ -315,14 +316,15 @@ def bake_job(v3d):
     ST["bake_done"] = True
     yield 1.0
     gaps = np.diff([t for t, _r, _s in ticks]) if len(ticks) > 1 else np.array([0.0])
-    during = [i for i in range(1, len(ticks)) if ticks[i][1] and ticks[i - 1][1]]     # both while Cycles ran
+    during = [i for i in range(1, len(ticks)) if ticks[i][1] and ticks[i - 1][1]]     # both while the job ran
     rep = guilib.new_reports(before)
     ST["bake"] = {"exists": os.path.isfile(out), "seconds": took, "n_ticks": len(ticks),
-                  "ticks_during_cycles": len(during),
-                  "max_gap_during_cycles": float(max((gaps[i - 1] for i in during), default=0.0)),
-                  "median_gap_during_cycles": float(np.median([gaps[i - 1] for i in during])) if during else 0.0,
-                  "cycles_seconds": float(sum(gaps[i - 1] for i in during)),
+                  "ticks_during_job": len(during),
+                  "max_gap_during_job": float(max((gaps[i - 1] for i in during), default=0.0)),
+                  "median_gap_during_job": float(np.median([gaps[i - 1] for i in during])) if during else 0.0,
+                  "job_seconds": float(sum(gaps[i - 1] for i in during)),
                   "max_gap": float(gaps.max()), "steps": sorted({s for _t, _r, s in ticks if s}),
+                  "shot_at": ST.get("shot_at"),
                   "ticks": [(round(t - ticks[0][0], 2), r, s) for t, r, s in ticks],
                   "reports": rep, "last_report": [x for x in rep if not x.startswith("bpy.ops.")][-1:]}
     log(f"bake: {ST['bake']}")
@@ -334,23 +336,29 @@ def _job_step():
     return prog._CURRENT[0].message if prog._CURRENT else ""
 
 
+def _evaluating():
+    """The bake job is at a photo's step (its evaluation runs on worker threads)."""
+    return _job_step().startswith("photo ")
+
+
 def wait_bake(out, shot_name, limit=240):
+    """Wait for the bake job to end; the screenshot is taken while it evaluates the photo."""
     t0 = time.perf_counter()
     shot_taken = False
-    for _ in range(limit * 2):
+    for _ in range(limit * 10):
         running = mod("operators.progress").running()
-        if not shot_taken and bpy.app.is_job_running('OBJECT_BAKE'):
-            yield 1.0
+        if not shot_taken and _evaluating():
+            ST["shot_at"] = _job_step()
             shot(shot_name)
             shot_taken = True
         if not running and (os.path.isfile(out) or shot_taken):
             break
-        yield 0.5
+        yield 0.1
     return round(time.perf_counter() - t0, 1)
 
 
 def bake_cancel(v3d):
-    """Point 3: Esc while Cycles bakes: cancelled, no file written, nothing changed."""
+    """Point 3: Esc while the photo is evaluated: cancelled, no file written, nothing changed."""
     fp = data_fingerprint()
     low = yield from guilib.scan_bottom(v3d)
     before = reports()
@@ -359,20 +367,20 @@ def bake_cancel(v3d):
     yield 1.5
     out = os.path.join(os.path.dirname(PHOTO), "Board_cancelled.png")
     yield from guilib.choose_file(out, size=2048, margin=8)
-    for _ in range(120):
-        if bpy.app.is_job_running('OBJECT_BAKE'):
+    for _ in range(400):
+        if _evaluating():
             break
-        yield 0.25
-    cycles_ran = bpy.app.is_job_running('OBJECT_BAKE')
+        yield 0.05
+    at = _job_step()
     reg = region(v3d)
     x, y = gui.to_screen(reg, reg.width * 0.4, reg.height * 0.5)
-    gui._x("mousemove", int(x), int(y), "sleep", 0.3, "key", "Escape")
+    gui._x("mousemove", int(x), int(y), "sleep", 0.1, "key", "Escape")
     for _ in range(120):
         if not mod("operators.progress").running():
             break
         yield 0.5
     yield 1.0
-    ST["cancel"] = {"cycles_ran": cycles_ran, "exists": os.path.isfile(out),
+    ST["cancel"] = {"at": at, "exists": os.path.isfile(out),
                     "unchanged": data_fingerprint() == fp, "reports": guilib.new_reports(before),
                     "before": fp, "after": data_fingerprint()}
     log(f"cancel: {ST['cancel']}")

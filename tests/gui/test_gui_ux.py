@@ -47,24 +47,24 @@ def test_first_hour_flow_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     # 5: the Bake file browser opens beside the photo (unsaved .blend), named after the object
     assert os.path.basename(st["browser"]["directory"].rstrip("/")) == "photos", st["browser"]
     assert st["browser"]["filename"] == "Board_photo.png"
-    # 3: the bake ran as a job: the UI kept running during Cycles' bake (timer ticks, no long gap), the steps
-    # were shown, and LinePose's report is the last one, after Cycles' "Baking map saved ..."
+    # 3: the bake ran as a job: the UI kept running while it baked (timer ticks, no long gap: each step is short),
+    # the steps were shown, and LinePose's report is the last one (no Cycles bake, so no "Baking map saved ...")
     b = st["bake"]
-    # (the UI ticks every ~0.5 s on the virtual screen's software GL; Cycles' own sync holds it a moment)
-    assert b["exists"] and b["ticks_during_cycles"] >= 5 and b["median_gap_during_cycles"] < 1.0, b
-    assert b["max_gap_during_cycles"] < 0.5 * b["cycles_seconds"], b
-    assert {"depth map 1/1 (chessboard.jpg)", "baking", "writing images"} <= set(b["steps"]), b["steps"]
+    # (the UI ticks every ~0.5 s on the virtual screen's software GL)
+    assert b["exists"] and b["ticks_during_job"] >= 5 and b["median_gap_during_job"] < 1.0, b
+    assert b["max_gap_during_job"] < 1.5 and b["max_gap_during_job"] < 0.5 * b["job_seconds"], b
+    assert {"texels", "photo 1/1 (chessboard.jpg)", "leveling", "blending", "writing images"} <= set(b["steps"]), \
+        b["steps"]
+    assert b["shot_at"] == "photo 1/1 (chessboard.jpg)", b["shot_at"]
     assert b["last_report"] and b["last_report"][0].startswith("Baked 1 photo(s) into"), b["reports"]
-    i_cycles = max(i for i, x in enumerate(b["reports"]) if "Baking map saved" in x)
-    i_ours = max(i for i, x in enumerate(b["reports"]) if x.startswith("Baked 1 photo"))
-    assert i_ours > i_cycles
-    # 3: Esc during Cycles' bake: cancelled, nothing written or changed
+    assert not _said(b["reports"], "Baking map saved"), b["reports"]
+    # 3: Esc while the photo was evaluated: cancelled, nothing written or changed
     k = st["cancel"]
-    assert k["cycles_ran"] and not k["exists"] and k["unchanged"], k
+    assert k["at"] == "photo 1/1 (chessboard.jpg)" and not k["exists"] and k["unchanged"], k
     assert _said(k["reports"], "Bake Texture cancelled: nothing was changed"), k["reports"]
     shots = sorted(f for f in os.listdir(out_dir) if f.endswith(".png") and f[:2].isdigit())
     assert len(shots) >= 10, shots
     print(f"\nGUI ux: photo fill {a['fit']['fill']:.2f}, camera frame fill {lk['fill']:.2f}, bake {b['seconds']} s "
-          f"with {b['ticks_during_cycles']} UI ticks during {b['cycles_seconds']:.1f} s of Cycles (median gap "
-          f"{b['median_gap_during_cycles']:.2f} s, max {b['max_gap_during_cycles']:.2f} s); "
+          f"with {b['ticks_during_job']} UI ticks during {b['job_seconds']:.1f} s of the job (median gap "
+          f"{b['median_gap_during_job']:.2f} s, max {b['max_gap_during_job']:.2f} s); "
           f"bowed lines {bowed}")
