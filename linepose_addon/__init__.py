@@ -16,6 +16,7 @@ import importlib
 MODULES = (
     "properties",
     "operators.photos",
+    "operators.lens",
     "operators.lines",
     "operators.pairs",
     "operators.points",

@@ -21,7 +21,7 @@ import bpy
 from .linetool.photo import bowed_lines
 from .linetool.state import STATE
 from .overlay.common import pair_maps, point_label
-from .properties import LinePoseError, active_photo, photo_intrinsics
+from .properties import LinePoseError, active_photo, photo_distortion, photo_intrinsics
 
 LIST_ROWS = 3            # rows of every list (photos 2): short, so the sidebar scrolls rather than the lists
 
@@ -160,6 +160,29 @@ def draw_intrinsics(ui):
         r.prop(photo, "cy")
 
 
+def draw_lens(ui):
+    layout, photo = ui.layout, ui.photo
+    col = layout.column(align=True)
+    col.prop(photo, "k1")
+    col.prop(photo, "k2")
+    col.prop(photo, "k3")
+    layout.operator("linepose.lens_from_clip", icon='TRACKER')
+    layout.prop(photo, "estimate_distortion")
+    if photo.solved and (photo.estimate_distortion != 'NONE' or any(photo_distortion(photo))):
+        draw_solved_lens(layout.box(), photo)
+        if photo.estimate_distortion != 'NONE':
+            layout.operator("linepose.apply_lens_estimate", icon='CHECKMARK')
+
+
+def draw_solved_lens(layout, photo):
+    """The last solve's k1..k3, with σ for the estimated ones (σ 0: held fixed)."""
+    col = layout.column(align=True)
+    for k, s in (("solved_k1", "std_k1"), ("solved_k2", "std_k2"), ("solved_k3", "std_k3")):
+        v, sd = getattr(photo, k), getattr(photo, s)
+        text = f"{k[-2:]} {v:+.5f}  σ {sd:.5f}" if sd > 0 else f"{k[-2:]} {v:+.5f} (fixed)"
+        col.label(text=text)
+
+
 def draw_lines(ui):
     layout, settings, photo = ui.layout, ui.settings, ui.photo
     if not ui.in_image_editor:
@@ -254,13 +277,22 @@ def draw_solve(ui):
         box.label(text=f"focal {photo.solved_fx:.1f} px  σ {photo.std_focal:.2f} px")
     else:
         box.label(text=f"focal {photo.solved_fx:.1f} px (fixed)")
+    if photo.estimate_distortion != 'NONE':
+        draw_solved_lens(box, photo)
     bowed = bowed_lines(photo, compute=False)     # what the last Solve found (drawing never computes it)
     if bowed:
         worst = max(abs(b.sagitta_px) for _n, b in bowed)
         col = box.column(align=True)
         col.alert = True
         col.label(text=f"{len(bowed)} paired line(s) bow up to {worst:.1f} px", icon='ERROR')
-        col.label(text="The lens distorts: the pose may be off")
+        col.label(text=_LENS_ADVICE[photo.estimate_distortion])
+
+
+_LENS_ADVICE = {
+    'NONE': "The lens distorts: set Estimate Distortion (Lens Distortion) to k1 and solve again",
+    'K1': "The distortion is off: set Estimate Distortion to k1 + k2 and solve again",
+    'K1K2': "The lens distorts more than k1 + k2 describe: the pose may be off",
+}
 
 
 def draw_camera(ui):
@@ -300,6 +332,7 @@ _SECTIONS = (
     # (id, label, draw, default closed, parent id); all but "photo" and "io" need an active photo
     ("photo", "Photo", draw_photo, False, None),
     ("intrinsics", "Intrinsics", draw_intrinsics, True, "photo"),
+    ("lens", "Lens Distortion", draw_lens, True, "photo"),
     ("lines", "Lines", draw_lines, False, None),
     ("lines_2d", "2D Lines", draw_lines_2d, True, "lines"),
     ("lines_3d", "3D Lines", draw_lines_3d, True, "lines"),

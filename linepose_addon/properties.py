@@ -287,12 +287,16 @@ def image_size(photo) -> tuple[int, int]:
 def photo_intrinsics(photo) -> Intrinsics:
     """The photo's camera intrinsics as a ``solver.Intrinsics`` (from its settings and image size)."""
     w, h = image_size(photo)
-    if photo.focal_unit == 'MM':
-        f = photo.focal_mm * max(w, h) / photo.sensor_width_mm
-    else:
-        f = photo.focal_px
+    f = focal_px(photo, w, h)
     cx, cy = (photo.cx, photo.cy) if photo.use_custom_principal_point else (None, None)
     return checked_intrinsics(photo, w, h, f, f, cx, cy, (photo.k1, photo.k2, photo.k3))
+
+
+def focal_px(photo, w: int, h: int) -> float:
+    """The photo's focal length in pixels for a ``w`` x ``h`` image (from millimetres: see the module doc)."""
+    if photo.focal_unit == 'MM':
+        return photo.focal_mm * max(w, h) / photo.sensor_width_mm
+    return photo.focal_px
 
 
 def checked_intrinsics(photo, w, h, fx, fy, cx, cy, k) -> Intrinsics:

@@ -279,10 +279,10 @@ def bow_advice(bowed, can_estimate: bool, undistorted: bool = False) -> str:
     pairs = f"pair{'s' if len(bowed) > 1 else ''} {numbers}"
     if undistorted:
         what = f"the lines of {pairs} still bow up to {worst:.1f} px once undistorted: the distortion is off"
-        todo = "set Estimate Distortion (Intrinsics) to k1 + k2 and solve again"
+        todo = "set Estimate Distortion (Lens Distortion) to k1 + k2 and solve again"
     else:
         what = f"the lines of {pairs} bow up to {worst:.1f} px: the lens distorts"
-        todo = "set Estimate Distortion (Intrinsics) to k1 and solve again"
+        todo = "set Estimate Distortion (Lens Distortion) to k1 and solve again"
     return f"{what}, {todo}" if can_estimate else f"{what}, the pose may be off"
 
 

@@ -184,7 +184,7 @@ def test_solve_report_warns_when_paired_lines_bow(linepose, scene, chess_photo, 
     assert f"the lines of pairs {', '.join(str(n) for n in sorted(numbers)[:3])}" in out
     # the advice points at Estimate Distortion (issue 10); without it, at the pose
     advice = lt.bow_advice(bowed, can_estimate=True)
-    assert advice.endswith("set Estimate Distortion (Intrinsics) to k1 and solve again")
+    assert advice.endswith("set Estimate Distortion (Lens Distortion) to k1 and solve again")
     assert lt.bow_advice(bowed, can_estimate=False).endswith("the pose may be off")
     assert "still bow" in lt.bow_advice(bowed, can_estimate=True, undistorted=True)
     assert lt.bow_advice([], can_estimate=True) == ""
