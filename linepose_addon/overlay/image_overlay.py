@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Image Editor overlay (POST_PIXEL): the photo's 2D lines, their pair numbers, and after a solve the paired 3D
-lines projected through the solved camera with each pair's residual (outliers red). Point pairs: a circle with a
+"""Image Editor overlay (POST_PIXEL): the photo's 2D lines (a snapped one through its edge samples), their pair
+numbers, and after a solve the paired 3D lines projected through the solved camera and lens (curves when the lens
+distorts, :mod:`.curves`) with each pair's residual (outliers red). Point pairs: a circle with a
 cross and "P<n>" at the photo point; after a solve an 'x' at the reprojected world point (reprojection colour,
 outliers red), joined to the photo point, with its residual.
 
@@ -13,11 +14,12 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ...solver import Intrinsics
+from ...solver import Intrinsics, SolverError
 from ...solver.geometry import project_points
+from ..core.pairs import line_samples
 from ..linetool.state import STATE
 from ..properties import active_photo
-from . import common, timing
+from . import common, curves, timing
 
 _shader = {}
 
@@ -68,29 +70,22 @@ def text(x, y, s, color, size=13):
 
 
 def solved_intrinsics(photo):
+    """The last solve's intrinsics with its lens distortion (pinhole when the coefficients cannot be used)."""
     w, h = photo.image.size[:]
-    return Intrinsics(width=w, height=h, fx=photo.solved_fx, fy=photo.solved_fy or photo.solved_fx,
-                      cx=photo.solved_cx, cy=photo.solved_cy)
-
-
-def reproject_segment(R, t, K, p1, p2, z_min=1e-3):
-    """World segment -> (2, 2) photo pixels, clipped to the part in front of the camera; None if behind."""
-    X = np.array([p1, p2], dtype=float)
-    z = (X @ R.T + t)[:, 2]
-    if z[0] <= z_min and z[1] <= z_min:
-        return None
-    if z[0] <= z_min or z[1] <= z_min:
-        s = (z_min - z[0]) / (z[1] - z[0])
-        Xc = X[0] + s * (X[1] - X[0])
-        if z[0] <= z_min:
-            X[0] = Xc
-        else:
-            X[1] = Xc
-    return project_points(R, t, K, X)
+    K = Intrinsics(width=w, height=h, fx=photo.solved_fx, fy=photo.solved_fy or photo.solved_fx,
+                   cx=photo.solved_cx, cy=photo.solved_cy)
+    k = (photo.solved_k1, photo.solved_k2, photo.solved_k3)
+    if not any(k):
+        return K
+    try:
+        return K.with_distortion(k)
+    except SolverError:
+        return K
 
 
 def reprojections(photo):
-    """[(pair index, (2,2) px, residual, inlier, enabled)] of the paired 3D lines after a solve."""
+    """[(pair index, (M, 2) px, residual, inlier, enabled)] of the paired 3D lines after a solve: each a polyline
+    through the lens (:func:`curves.reproject_curve`; its two ends for a pinhole lens)."""
     if not photo.solved or photo.image is None or photo.solved_fx <= 0:
         return []
     R = np.array(photo.rotation, dtype=float).reshape(3, 3)
@@ -102,7 +97,7 @@ def reprojections(photo):
         ln = lines3.get(pair.line_3d_uid)
         if ln is None:
             continue
-        uv = reproject_segment(R, t, K, tuple(ln.p1), tuple(ln.p2))
+        uv = curves.reproject_curve(R, t, K, tuple(ln.p1), tuple(ln.p2))
         if uv is None or not np.all(np.isfinite(uv)):
             continue
         out.append((i, uv, pair.residual_px, pair.inlier, pair.enabled))
@@ -222,11 +217,11 @@ def _add_reprojections(photo, region, size, ui, add, texts):
     pairs dimmed and "off")."""
     to_reg = common.image_to_region
     for _i, uv, res, inlier, enabled in reprojections(photo):
-        a = to_reg(region, size, *uv[0])
-        b = to_reg(region, size, *uv[1])
+        pts = [to_reg(region, size, *p) for p in uv]
         col, label = common.result_style(res, inlier, enabled)  # a disabled pair: dimmed and "off"
-        add(0, col, 1.5 * ui, 0.95 if enabled else 0.4, (a, b))
-        mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+        for seg in curves.polyline_segments(pts):
+            add(0, col, 1.5 * ui, 0.95 if enabled else 0.4, seg)
+        mx, my = pts[len(pts) // 2] if len(pts) > 2 else (0.5 * (pts[0][0] + pts[1][0]), 0.5 * (pts[0][1] + pts[1][1]))
         texts.append((mx + 6 * ui, my - 16 * ui, label, col, int(11 * ui)))
 
 
@@ -244,10 +239,14 @@ def _add_lines(photo, region, size, ui, add, texts):
         pi = by2.get(line.uid)
         col = common.pair_color(pi) if pi is not None else None
         hover = STATE["running"] and STATE["hover_uid"] == line.uid
+        segs = [(a, b)]
+        if len(line.samples) > 2:          # a snapped line: through the edge points it follows
+            segs = curves.polyline_segments([to_reg(region, size, *p) for p in line_samples(line)])
         for layer, colour, width, alpha in common.line_style(
                 col, enabled=pi is None or photo.pairs[pi].enabled, active=k == active_i,
                 emphasised=hover or line.select, ui=ui):
-            add(layer, colour, width, alpha, (a, b))
+            for seg in segs:
+                add(layer, colour, width, alpha, seg)
         (handles_sel if (line.select or k == active_i) else handles).extend((a, b))
         if pi is not None:
             texts.append(_pair_number(a, b, pi, col, ui))

@@ -20,7 +20,7 @@ PKG = "bl_ext.user_default.linepose.linepose_addon"
 def mods(linepose):
     return {name: importlib.import_module(f"{linepose.__name__}.linepose_addon.{name}") for name in
             ("operators.draw", "operators.ui_ops", "overlay.common", "overlay.image_overlay", "overlay.timing",
-             "headless", "panels", "snapping")}
+             "overlay.curves", "headless", "panels", "snapping")}
 
 
 class _View2D:
@@ -185,12 +185,12 @@ def test_live_solve_too_few_pairs_changes_nothing(scene, mods, sample_photo):
 
 
 def test_reproject_segment_clips_behind_camera(mods):
-    ov = mods["overlay.image_overlay"]
+    ov = mods["overlay.curves"]
     solver = importlib.import_module("bl_ext.user_default.linepose.solver")
     K = solver.Intrinsics(width=640, height=480, fx=500.0)
     R, t = np.eye(3), np.zeros(3)
-    assert ov.reproject_segment(R, t, K, (0, 0, -1), (1, 0, -2)) is None
-    uv = ov.reproject_segment(R, t, K, (0, 0, -1), (0.0, 0.5, 5.0))
+    assert ov.reproject_curve(R, t, K, (0, 0, -1), (1, 0, -2)) is None
+    uv = ov.reproject_curve(R, t, K, (0, 0, -1), (0.0, 0.5, 5.0))
     assert uv is not None and np.all(np.isfinite(uv))
     assert uv[1] == pytest.approx((320.0, 240.0 + 500.0 * 0.1))
 
