@@ -15,6 +15,9 @@ line (``--focal-mm`` with ``--sensor-mm``, or ``--focal-px``; ``--estimate-focal
 focal length), the pairs file's ``intrinsics``, the ``--initial-camera``'s lens, the photo's EXIF focal length,
 else 50 mm on a 36 mm sensor (with a warning).
 
+Lens distortion (examples/lens_options.py): ``--distortion K1[,K2[,K3]]`` (Blender's Polynomial model; default:
+the pairs file's), ``--estimate-distortion k1|k1k2`` to estimate it with the pose from the lines' curvature.
+
 Fewer clicks (examples/auto_pairs_options.py): ``--auto-pairs`` detects the photo's straight edges and adds the
 pairs the model's visible edges suggest, solving again in rounds, from the given pairs (4 are enough) or, with
 ``--initial-camera NAME``, from a camera object placed by hand (then no pairs file is needed); ``--model NAME``
@@ -51,6 +54,9 @@ in_blender = addon_session.in_blender
 _spec = importlib.util.spec_from_file_location("auto_pairs_options", os.path.join(HERE, "auto_pairs_options.py"))
 auto_pairs_options = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(auto_pairs_options)
+_spec = importlib.util.spec_from_file_location("lens_options", os.path.join(HERE, "lens_options.py"))
+lens_options = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(lens_options)
 
 
 def fail(msg: str) -> None:
@@ -80,6 +86,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
     p.add_argument("--quiet", action="store_true", help="print only the saved path")
     auto_pairs_options.add_arguments(p)
+    lens_options.add_arguments(p)
 
     def error(message):  # argparse's own errors: also one line and exit 2
         fail(message)
@@ -87,6 +94,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.error = error
     a = p.parse_args(argv)
     auto_pairs_options.check(a, fail)
+    lens_options.check(a, fail)
     if not a.pairs and not a.initial_camera:
         fail("give --pairs, or --auto-pairs with --initial-camera")
     if a.focal_mm is not None and a.focal_px is not None:
@@ -135,6 +143,7 @@ def solve(a, addon, log=print):
         if a.pairs:
             headless.import_pairs(scene, photo, os.path.abspath(a.pairs))
         _set_focal(a, photo, cam, log)
+        lens_options.apply(headless, photo, a, log)
         if a.auto_pairs:
             res = auto_pairs_options.run(headless, scene, photo, cam, a.model, log).result
         else:
@@ -147,7 +156,8 @@ def solve(a, addon, log=print):
     C = res.camera_center
     log(f"{photo.name}: {len(res.inliers)} pairs, RMS {res.rms_px:.3f} px, {photo.n_inliers} inliers, "
         f"method {res.method}; camera '{cam.name}' at ({C[0]:.3f}, {C[1]:.3f}, {C[2]:.3f}), "
-        f"f {res.intrinsics.fx:.2f} px = {cam.data.lens:.3f} mm on {cam.data.sensor_width:g} mm")
+        f"f {res.intrinsics.fx:.2f} px = {cam.data.lens:.3f} mm on {cam.data.sensor_width:g} mm"
+        f"{lens_options.report(photo)}")
     if a.pack_image and photo.image.packed_file is None:
         photo.image.pack()
     return photo

@@ -21,6 +21,9 @@ pairs); ``--export-pairs OUT.json`` (one per photo) writes the pairs each final 
 examples/auto_pairs_options.py). The saved .blend holds the photos, their cameras and
 the object showing the baked texture (``--keep-projection``: the live projection material instead).
 
+Lens distortion (examples/lens_options.py): ``--distortion K1[,K2[,K3]]`` gives every photo that lens (Blender's
+Polynomial model; default: each pairs file's), ``--estimate-distortion k1|k1k2`` estimates it with each pose.
+
 Several photos are levelled to one another before they are blended (exposure and white balance, from the
 surface they both see; see linepose_addon/texture/leveling.py): ``--reference`` names the photo whose colours
 are kept (default: the first ``--photo``), ``--no-level`` blends them as they are. Each photo's gains are
@@ -54,6 +57,9 @@ in_blender = addon_session.in_blender
 _spec = importlib.util.spec_from_file_location("auto_pairs_options", os.path.join(HERE, "auto_pairs_options.py"))
 auto_pairs_options = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(auto_pairs_options)
+_spec = importlib.util.spec_from_file_location("lens_options", os.path.join(HERE, "lens_options.py"))
+lens_options = sys.modules[_spec.name] = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(lens_options)
 
 
 def _args(argv):
@@ -87,6 +93,7 @@ def _args(argv):
     p.add_argument("--addon-zip", default=None, help="use this extension zip instead of building one")
     p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
     auto_pairs_options.add_arguments(p, per_photo=True)
+    lens_options.add_arguments(p)
 
     def error(message):  # argparse's own errors: also one line and exit 2
         fail(message)
@@ -97,6 +104,7 @@ def _args(argv):
         a.photo = [os.path.join(SAMPLE, "photo.jpg"), os.path.join(SAMPLE, "photo2.jpg")]
         a.pairs = [os.path.join(SAMPLE, "photo_pairs.json"), os.path.join(SAMPLE, "photo2_pairs.json")]
     auto_pairs_options.check(a, fail, len(a.photo))
+    lens_options.check(a, fail)
     cameras_for_all = a.auto_pairs and len(a.initial_camera) == len(a.photo)
     if len(a.photo) != len(a.pairs) and not (cameras_for_all and not a.pairs):
         p.error(f"give one --pairs per --photo (got {len(a.photo)} photos, {len(a.pairs)} pairs files), or "
@@ -164,6 +172,7 @@ def _solve_photo(a, i, bpy, headless, scene, photo_path):
         headless.import_pairs(scene, photo, os.path.abspath(a.pairs[i]))
     elif cam is not None and photo.exif_focal_mm <= 0 and photo.exif_focal_35mm <= 0:
         auto_pairs_options.focal_from_camera(photo, cam)
+    lens_options.apply(headless, photo, a, log)
     if a.auto_pairs:
         res = auto_pairs_options.run(headless, scene, photo, cam, a.model or [a.object], log).result
     else:
