@@ -12,6 +12,7 @@ import numpy as np
 from ...solver import SolverError
 from ...solver.distortion import undistort
 from .. import headless, snapping
+from ..bow import bow_test, bow_text
 from ..overlay.common import image_to_region
 from ..properties import LensError, LinePoseError, lens_intrinsics, new_uid, photo_distortion
 from . import hit
@@ -176,7 +177,7 @@ def snap_line(scene, photo, line, warn=None):
         msg = f"line {line.uid} {res.reason}, moved {max(res.shift_px):.1f} px"
     else:
         msg = f"line {line.uid} kept as drawn: {res.reason}"
-    if warn is not None and (not res.snapped or snapping.bow_text(res.bow) or "still bows" in res.reason):
+    if warn is not None and (not res.snapped or bow_text(res.bow) or "still bows" in res.reason):
         warn(msg)
     return msg
 
@@ -206,7 +207,7 @@ def live_solve(scene, photo):
 
 # --- lines that curve on the photo ---------------------------------------------------------------------------
 
-_BOWS = {}             # (image, size, line ends, samples, lens) -> snapping.Bow | None: values, not identities
+_BOWS = {}             # (image, size, line ends, samples, lens) -> bow.Bow | None: values, not identities
 _BOWS_MAX = 2048
 
 
@@ -222,7 +223,7 @@ def _bow_of(photo, line, lens):
     along the curve the lens makes of it); on a pinhole photo, of the edge points along it."""
     samples = headless.line_samples(line)
     if lens is not None and len(samples) >= 5:
-        return snapping.bow_test(undistort(lens, samples), frame_diagonal_px=float(np.hypot(lens.width, lens.height)))
+        return bow_test(undistort(lens, samples), frame_diagonal_px=float(np.hypot(lens.width, lens.height)))
     try:
         return snapping.edge_bow(snapping.image_array(photo.image), tuple(line.p1), tuple(line.p2), lens=lens)
     except ValueError:              # the image has no pixels
@@ -230,7 +231,7 @@ def _bow_of(photo, line, lens):
 
 
 def line_bow(photo, line, compute=True, lens=None):
-    """The :class:`snapping.Bow` of the photo edge along the 2D ``line`` (None: no edge points there, or not
+    """The :class:`..bow.Bow` of the photo edge along the 2D ``line`` (None: no edge points there, or not
     computed yet when ``compute`` is False); ``lens``: the photo's distorting lens (:func:`photo_lens`), the bow
     is then that of the undistorted line. Cached by the image, the line's ends and samples, and the lens."""
     img = photo.image
@@ -247,7 +248,7 @@ def line_bow(photo, line, compute=True, lens=None):
 
 def bowed_lines(photo, compute=True):
     """[(pair number, Bow)] of the enabled pairs whose 2D line bows on the photo (a significant
-    :func:`snapping.bow_test`: the lens is not pinhole there), largest bow first. Once the photo's lens has
+    :func:`..bow.bow_test`: the lens is not pinhole there), largest bow first. Once the photo's lens has
     distortion coefficients, the bow left once the line is undistorted (its samples, else its edge points): none
     when the coefficients are right. Empty when the photo has no image. ``compute`` False: only lines already
     checked."""

@@ -27,6 +27,11 @@ def snap(linepose):
     return importlib.import_module(linepose.__name__ + ".linepose_addon.snapping")
 
 
+@pytest.fixture(scope="module")
+def bow_mod(linepose):
+    return importlib.import_module(linepose.__name__ + ".linepose_addon.bow")
+
+
 def _arc_edge(sag, length=200.0, w=400, h=200, noise=0.02, seed=0, ss=6):
     """An image whose dark / bright edge is a circle arc through (200 ± length/2, y) with ``sag`` px of sagitta
     (0: a straight edge at ``seed``-dependent angle); returns (image, p1, p2) of a drawn chord near the edge."""
@@ -69,35 +74,35 @@ def test_straight_and_faintly_curved_edges_raise_no_alarm(snap):
     assert not snap.refine_segment(img, p1, p2).bow.significant
 
 
-def test_bow_test_on_a_lines_samples(snap):
+def test_bow_test_on_a_lines_samples(bow_mod):
     """The same test on points along a line (a line's samples once lines carry them, issue 10): a straight world
     line through the barrel lens bows by what the lens says; the pinhole image of it does not."""
     rng = np.random.default_rng(0)
     world = dict(cb.grid_lines())["row 6"]
     curved = cb.photo_line(world, n=25)
-    true = snap.bow_test(curved)                              # exact points: the curve's own sagitta
+    true = bow_mod.bow_test(curved)                              # exact points: the curve's own sagitta
     noisy = curved + rng.normal(0, 0.1, curved.shape)
-    bow = snap.bow_test(noisy, frame_diagonal_px=np.hypot(cb.WIDTH, cb.HEIGHT))
+    bow = bow_mod.bow_test(noisy, frame_diagonal_px=np.hypot(cb.WIDTH, cb.HEIGHT))
     assert bow.significant and bow.sagitta_px == pytest.approx(true.sagitta_px, abs=0.15)
     assert bow.outward((cb.WIDTH / 2, cb.HEIGHT / 2))          # barrel: the middle bulges away from the centre
     straight = cb.project(np.linspace(world[0], world[1], 25), k=(0.0, 0.0)) + rng.normal(0, 0.1, (25, 2))
-    assert not snap.bow_test(straight).significant
-    assert snap.bow_test(curved[:4]) is None                   # too few points
+    assert not bow_mod.bow_test(straight).significant
+    assert bow_mod.bow_test(curved[:4]) is None                   # too few points
 
 
-def test_steps_and_hooks_are_not_bows(snap):
+def test_steps_and_hooks_are_not_bows(bow_mod):
     """Clutter beside an edge shifts it in steps, a joining edge bends one end: not a lens bow."""
     t = np.linspace(0, 200, 201)
     rng = np.random.default_rng(1)
     step = np.stack([t, 50 + np.where(t > 120, 1.5, 0.0) + rng.normal(0, 0.05, t.size)], axis=1)
     hook = np.stack([t, 50 + np.where(t > 170, (t - 170) * 0.1, 0.0) + rng.normal(0, 0.05, t.size)], axis=1)
     for pts in (step, hook):
-        bow = snap.bow_test(pts, frame_diagonal_px=800.0)
+        bow = bow_mod.bow_test(pts, frame_diagonal_px=800.0)
         assert bow is not None and not bow.significant
     # bent more than any lens bends a line that short in that frame: not a lens bow either
     u = np.linspace(-1, 1, 60)
     sharp = np.stack([30 * u, 3.0 * (1 - u * u)], axis=1)
-    assert snap.bow_test(sharp).significant and not snap.bow_test(sharp, frame_diagonal_px=1600.0).significant
+    assert bow_mod.bow_test(sharp).significant and not bow_mod.bow_test(sharp, frame_diagonal_px=1600.0).significant
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +119,7 @@ def _chess_array(snap, path):
     return snap.image_array(img)
 
 
-def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, chess_photo):
+def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, bow_mod, chess_photo):
     arr = _chess_array(snap, chess_photo)
     rng = np.random.default_rng(0)
     rows = []
@@ -122,7 +127,7 @@ def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, chess
         if name in ("col 0", "col 9"):
             continue                                             # the pattern's outer edges: half an edge
         pts = cb.photo_line(world)
-        true = snap.bow_test(pts).sagitta_px
+        true = bow_mod.bow_test(pts).sagitta_px
         a, b = pts[0] + rng.normal(0, 1.0, 2), pts[-1] + rng.normal(0, 1.0, 2)
         res = snap.refine_segment(arr, a, b)
         rows.append((name, true, res))

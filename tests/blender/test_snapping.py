@@ -8,6 +8,7 @@ Run with -s to see the measured RMS figure.
 import importlib.util
 import pathlib
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -16,12 +17,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _load_snapping():
-    name = "linepose_snapping_under_test"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, ROOT / "linepose_addon" / "snapping.py")
+    """snapping.py and the pure module it imports (bow.py), from their files, as a package of their own whose
+    __init__ never runs (so no bpy)."""
+    name = "linepose_pure_under_test"
+    if name + ".snapping" in sys.modules:
+        return sys.modules[name + ".snapping"]
+    pkg = types.ModuleType(name)
+    pkg.__path__ = [str(ROOT / "linepose_addon")]
+    sys.modules[name] = pkg
+    spec = importlib.util.spec_from_file_location(name + ".snapping", ROOT / "linepose_addon" / "snapping.py")
     mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
+    sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
     return mod
 
