@@ -46,7 +46,7 @@ def _load(name, path):
 
 cb = _load("chessboard", os.path.join(os.path.dirname(HERE), "blender", "chessboard.py"))  # the photo and its lens
 guilib = _load("guilib", os.path.join(HERE, "guilib.py"))
-from guilib import area, need, override, region, reports, win  # noqa: E402
+from guilib import area, need, override, region, reports  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]

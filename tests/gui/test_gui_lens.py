@@ -35,6 +35,7 @@ def test_distorted_photo_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     assert u["max_px"] <= 0.05, u
     shots = [f for f in os.listdir(out_dir) if f.endswith(".png")]
     assert any(f.startswith("crop_corner_") for f in shots), shots
-    print(f"\nGUI lens: k1 {sv['k1']:.4f} ± {sv['std_k1']:.4f} (true {sv['true_k']}), pose {sv['angle_error_deg']:.3f}°,"
-          f" reprojection off the true curves <= {max(e['max_px'] for e in st['reprojections'].values()):.2f} px; "
+    worst = max(e['max_px'] for e in st['reprojections'].values())
+    print(f"\nGUI lens: k1 {sv['k1']:.4f} ± {sv['std_k1']:.4f} (true {sv['true_k']}), "
+          f"pose {sv['angle_error_deg']:.3f}°, reprojection off the true curves <= {worst:.2f} px; "
           f"Blender's undistortion vs the camera max {u['max_px']:.4f} px (corners {u['corners_px']})")
