@@ -62,6 +62,20 @@ def state(scene):
     }
 
 
+def blender_pixels(scene, cam, X):
+    """World points (N, 3) -> project pixels (N, 2) where the Blender camera ``cam`` sees them
+    (``world_to_camera_view``: x = u W, y = (1 - v) H)."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
+    W, H = scene.render.resolution_x, scene.render.resolution_y
+    out = []
+    for p in X:
+        u, v, _z = world_to_camera_view(scene, cam, Vector(p))
+        out.append((u * W, (1.0 - v) * H))
+    return np.array(out)
+
+
 def add_paired_lines(photo, lines_2d, lines_3d):
     """Add each (2D, 3D) line to ``photo`` (uids 1, 2, …) and pair them through the real operator."""
     for i, (a, b) in enumerate(zip(lines_2d, lines_3d, strict=True)):

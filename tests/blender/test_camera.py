@@ -17,9 +17,9 @@ import math
 import os
 
 import bpy
+import lp_helpers
 import numpy as np
 import pytest
-from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
 
 CASES = {
@@ -29,15 +29,6 @@ CASES = {
     "offcentre-landscape": (800, 600, 700.0, 431.5, 276.25),
     "offcentre-portrait": (600, 800, 750.0, 262.0, 437.5),
 }
-
-
-def _blender_pixels(scene, cam, X):
-    W, H = scene.render.resolution_x, scene.render.resolution_y
-    out = []
-    for p in X:
-        u, v, _z = world_to_camera_view(scene, cam, Vector(p))
-        out.append((u * W, (1.0 - v) * H))
-    return np.array(out)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -54,7 +45,7 @@ def test_world_to_camera_view_matches_solver(linepose, scene, synthetic_photo, c
     X = prob.lines_3d.reshape(-1, 3)  # every paired 3D endpoint
     geometry = __import__(linepose.solver.__name__ + ".geometry", fromlist=["project_points"])
     expected = geometry.project_points(res.rotation, res.translation, res.intrinsics, X)
-    got = _blender_pixels(scene, cam, X)
+    got = lp_helpers.blender_pixels(scene, cam, X)
     err = float(np.max(np.abs(got - expected)))
     print(f"\n[camera] {case}: world_to_camera_view vs solver max |d| = {err:.2e} px over {len(X)} endpoints")
     assert err < 0.01, err

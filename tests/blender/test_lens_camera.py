@@ -26,8 +26,6 @@ import bpy
 import lp_helpers
 import numpy as np
 import pytest
-from bpy_extras.object_utils import world_to_camera_view
-from mathutils import Vector
 
 CASES = {
     # name: (width, height, fx, cx, cy, (k1, k2, k3))
@@ -67,15 +65,6 @@ def _dots_image(path, K, uv):
     img.file_format = 'OPEN_EXR'
     img.save()
     bpy.data.images.remove(img)
-
-
-def _blender_pixels(scene, cam, X):
-    W, H = scene.render.resolution_x, scene.render.resolution_y
-    out = []
-    for p in X:
-        u, v, _z = world_to_camera_view(scene, cam, Vector(p))
-        out.append((u * W, (1.0 - v) * H))
-    return np.array(out)
 
 
 def _distorted_photo(linepose, scene, tmp_path, case):
@@ -137,7 +126,7 @@ def test_camera_and_undistorted_background(linepose, scene, tmp_path, case):
     tc = bg.clip.tracking.camera
     assert tc.distortion_model == 'POLYNOMIAL' and tuple(bg.clip.size) == (prob.K.width, prob.K.height)
 
-    got_cam = _blender_pixels(scene, cam, X)
+    got_cam = lp_helpers.blender_pixels(scene, cam, X)
     pinhole = geometry.project_points_pinhole(res.rotation, res.translation, res.intrinsics, X)
     err_cam = float(np.max(np.abs(got_cam - pinhole)))
     on_photo = distortion.distort(res.intrinsics, pinhole)

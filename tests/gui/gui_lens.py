@@ -75,12 +75,6 @@ def photo():
     return settings().photos[settings().active_photo_index]
 
 
-def screen_of(reg, size, px):
-    """Photo pixel -> X screen pixel of the Image Editor's main region."""
-    w, h = size
-    return gui.to_screen(reg, *reg.view2d.view_to_region(px[0] / w, 1.0 - px[1] / h, clip=False))
-
-
 def crop(src, dst, box):
     """Save the screen rectangle box = (x0, y0, x1, y1) (X pixels, y down) of screenshot ``src`` as ``dst``."""
     im = bpy.data.images.load(src)
@@ -114,19 +108,6 @@ def curve_distance(poly, pts):
 
 # --- the scene ------------------------------------------------------------------------------------------------
 
-def board_mesh():
-    """The printed board as a grid mesh in z = 0 (COLS x ROWS squares of SQUARE metres)."""
-    nx, ny = cb.COLS + 1, cb.ROWS + 1
-    verts = [(i * cb.SQUARE, j * cb.SQUARE, 0.0) for j in range(ny) for i in range(nx)]
-    faces = [(j * nx + i, j * nx + i + 1, (j + 1) * nx + i + 1, (j + 1) * nx + i)
-             for j in range(cb.ROWS) for i in range(cb.COLS)]
-    me = bpy.data.meshes.new("Board")
-    me.from_pydata(verts, [], faces)
-    ob = bpy.data.objects.new("Board", me)
-    bpy.context.scene.collection.objects.link(ob)
-    return ob
-
-
 def setup():
     bpy.context.preferences.view.show_splash = False
     gui.key("Escape")
@@ -137,15 +118,9 @@ def setup():
     for ob in list(bpy.context.scene.objects):
         if ob.type == 'MESH':
             bpy.data.objects.remove(ob)
-    board_mesh()
+    guilib.board_mesh(cb)
     yield from guilib.two_editor_layout()
-    for _ in range(10):
-        for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
-            region(a, 'UI').active_panel_category = "LinePose"
-            a.tag_redraw()
-        yield 0.5
-        if all(region(a, 'UI').active_panel_category == "LinePose" for a in (area('IMAGE_EDITOR'), area('VIEW_3D'))):
-            break
+    yield from guilib.linepose_tabs()
     img = area('IMAGE_EDITOR')
     with override(img):
         bpy.ops.linepose.add_photo(filepath=PHOTO)
@@ -175,7 +150,7 @@ def draw_lines(img):
     for name in LINES:
         truth = cb.photo_line(world[name], inset=0.0, n=400)           # the whole curve on the photo
         ends = cb.photo_line(world[name], inset=INSET, n=2)
-        (x1, y1), (x2, y2) = (screen_of(reg, size, q + rng.uniform(-1.0, 1.0, 2)) for q in ends)
+        (x1, y1), (x2, y2) = (guilib.screen_of(reg, size, q + rng.uniform(-1.0, 1.0, 2)) for q in ends)
         n = len(photo().lines_2d)
         gui.drag(int(x1), int(y1), int(x2), int(y2))
         yield 1.8
@@ -193,7 +168,7 @@ def draw_lines(img):
                        sagitta_px=round(sag, 1))
         ST["snaps"][name] = rec
         log(f"{name}: {rec}")
-    gui.click(*map(int, screen_of(reg, size, (620, 20))))
+    gui.click(*map(int, guilib.screen_of(reg, size, (620, 20))))
     yield 1.0
     shot("lines_snapped_along_curves")
 
@@ -248,8 +223,8 @@ def pair_and_solve(img):
     shot("solved_curved_reprojections")
     reg = region(img)
     size = tuple(p.image.size)
-    a = screen_of(reg, size, (0, 0))
-    b = screen_of(reg, size, size)
+    a = guilib.screen_of(reg, size, (0, 0))
+    b = guilib.screen_of(reg, size, size)
     crop(last_shot(), os.path.join(OUT, "crop_photo_reprojections.png"), (a[0], a[1], b[0], b[1]))
 
 

@@ -108,30 +108,7 @@ def data_fingerprint():
             "uv": [u.name for u in bpy.data.objects["Board"].data.uv_layers]}
 
 
-def screen_of(reg, size, px):
-    """Photo pixel -> X screen pixel of the Image Editor's main region."""
-    w, h = size
-    return gui.to_screen(reg, *reg.view2d.view_to_region(px[0] / w, 1.0 - px[1] / h, clip=False))
-
-
 # --- the scene ------------------------------------------------------------------------------------------------
-
-def board_mesh():
-    """The printed board as a mesh: COLS x ROWS quads of SQUARE metres in z = 0, a UV map over the board."""
-    nx, ny = cb.COLS + 1, cb.ROWS + 1
-    verts = [(i * cb.SQUARE, j * cb.SQUARE, 0.0) for j in range(ny) for i in range(nx)]
-    faces = [(j * nx + i, j * nx + i + 1, (j + 1) * nx + i + 1, (j + 1) * nx + i)
-             for j in range(cb.ROWS) for i in range(cb.COLS)]
-    me = bpy.data.meshes.new("Board")
-    me.from_pydata(verts, [], faces)
-    uv = me.uv_layers.new(name="UVMap")
-    for loop in me.loops:
-        x, y, _z = verts[loop.vertex_index]
-        uv.data[loop.index].uv = (x / (cb.COLS * cb.SQUARE), y / (cb.ROWS * cb.SQUARE))
-    ob = bpy.data.objects.new("Board", me)
-    bpy.context.scene.collection.objects.link(ob)
-    return ob
-
 
 def setup():
     bpy.context.preferences.view.show_splash = False
@@ -144,18 +121,12 @@ def setup():
     for ob in list(bpy.context.scene.objects):
         if ob.type == 'MESH':
             bpy.data.objects.remove(ob)
-    board = board_mesh()
+    board = guilib.board_mesh(cb, uv=True)
     for ob in bpy.context.scene.objects:
         ob.select_set(ob == board)
     bpy.context.view_layer.objects.active = board
     yield from guilib.two_editor_layout()      # Image Editor | 3D Viewport, the Info editor at the bottom
-    for _ in range(10):             # the sidebars know their tabs once drawn: set the tab until it sticks
-        for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
-            region(a, 'UI').active_panel_category = "LinePose"
-            a.tag_redraw()
-        yield 0.5
-        if all(region(a, 'UI').active_panel_category == "LinePose" for a in (area('IMAGE_EDITOR'), area('VIEW_3D'))):
-            break
+    yield from guilib.linepose_tabs()
     v3d = area('VIEW_3D')
     with override(v3d):
         bpy.ops.view3d.view_axis(type='TOP')          # as the issue found it: Top Orthographic
@@ -223,7 +194,7 @@ def draw_lines(img, top):
     ST["snaps"] = {}
     for name in LINES:
         pts = cb.photo_line(world[name], inset=0.1)
-        (x1, y1), (x2, y2) = (screen_of(reg, size, q + rng.uniform(-1.0, 1.0, 2)) for q in (pts[0], pts[-1]))
+        (x1, y1), (x2, y2) = (guilib.screen_of(reg, size, q + rng.uniform(-1.0, 1.0, 2)) for q in (pts[0], pts[-1]))
         n = len(photo().lines_2d)
         gui.drag(int(x1), int(y1), int(x2), int(y2))
         yield 1.8
@@ -233,7 +204,7 @@ def draw_lines(img, top):
         log(f"{name}: {draw.STATE['last_snap']}")
     ST["reports_drawing"] = guilib.new_reports(before)
     # select nothing (a click on empty table) so that every line is drawn as unpaired / paired, not active
-    gui.click(*map(int, screen_of(reg, size, (600, 30))))
+    gui.click(*map(int, guilib.screen_of(reg, size, (600, 30))))
     yield 1.0
     shot("lines_drawn_unpaired_halo")
     return top

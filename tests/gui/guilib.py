@@ -104,6 +104,43 @@ def two_editor_layout():
     yield 1.0
 
 
+def linepose_tabs():
+    """(generator) The Image Editor's and the 3D Viewport's sidebars on the LinePose tab (set until it sticks:
+    the sidebars know their tabs once drawn)."""
+    for _ in range(10):
+        for a in (area('IMAGE_EDITOR'), area('VIEW_3D')):
+            region(a, 'UI').active_panel_category = "LinePose"
+            a.tag_redraw()
+        yield 0.5
+        if all(region(a, 'UI').active_panel_category == "LinePose" for a in (area('IMAGE_EDITOR'), area('VIEW_3D'))):
+            break
+
+
+def screen_of(reg, size, px):
+    """Photo pixel -> X screen pixel of the Image Editor's main region ``reg`` (photo of ``size`` (w, h))."""
+    w, h = size
+    return gui.to_screen(reg, *reg.view2d.view_to_region(px[0] / w, 1.0 - px[1] / h, clip=False))
+
+
+def board_mesh(cb, uv=False):
+    """The printed board of tests/blender/chessboard.py (``cb``) as a mesh object "Board" linked to the scene:
+    COLS x ROWS quads of SQUARE metres in z = 0; with ``uv`` a UV map "UVMap" over the board."""
+    nx, ny = cb.COLS + 1, cb.ROWS + 1
+    verts = [(i * cb.SQUARE, j * cb.SQUARE, 0.0) for j in range(ny) for i in range(nx)]
+    faces = [(j * nx + i, j * nx + i + 1, (j + 1) * nx + i + 1, (j + 1) * nx + i)
+             for j in range(cb.ROWS) for i in range(cb.COLS)]
+    me = bpy.data.meshes.new("Board")
+    me.from_pydata(verts, [], faces)
+    if uv:
+        layer = me.uv_layers.new(name="UVMap")
+        for loop in me.loops:
+            x, y, _z = verts[loop.vertex_index]
+            layer.data[loop.index].uv = (x / (cb.COLS * cb.SQUARE), y / (cb.ROWS * cb.SQUARE))
+    ob = bpy.data.objects.new("Board", me)
+    bpy.context.scene.collection.objects.link(ob)
+    return ob
+
+
 def run_generator(gen, errors, finish):
     """Run a scenario generator: each value it yields is the seconds to wait before going on; at its end or on
     an exception (recorded in ``errors`` and printed) ``finish()`` runs."""
