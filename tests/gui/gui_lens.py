@@ -55,8 +55,9 @@ PHOTO = os.path.join(OUT, "photos", "board_barrel.jpg")
 DOTS = os.path.join(OUT, "photos", "dots.png")
 R = {"steps": [], "errors": [], "state": {}}
 MOD = "bl_ext.user_default.linepose"
-# long grid lines, the outer ones near the photo's edges where the lens bends them most
-LINES = ("row 0", "row 2", "row 5", "row 7", "col 0", "col 3", "col 6", "col 9")
+# long grid lines of the pattern, those near its sides where the lens bends them most (its outer outline is a
+# broken edge: white squares meet the white paper there)
+LINES = ("row 1", "row 3", "row 6", "col 1", "col 4", "col 8")
 INSET = 0.03                 # the drags start and end this share of the line's length from its ends
 log, shot = guilib.recorder("gui-lens", OUT, R["steps"])
 R["retries"] = guilib.RETRIES
@@ -177,10 +178,12 @@ def pair_and_solve(img):
     p = photo()
     world = dict(cb.grid_lines())
     headless = mod("linepose_addon.headless")
+    paired = []
     for name in LINES:
         uid = ST["snaps"][name].get("uid")
         if uid is None:
             continue
+        paired.append(name)
         l3 = p.lines_3d.add()
         l3.uid = mod("linepose_addon.properties").new_uid(p.lines_3d)
         l3.p1, l3.p2 = tuple(world[name][0]), tuple(world[name][1])
@@ -207,7 +210,7 @@ def pair_and_solve(img):
     ov = mod("linepose_addon.overlay.image_overlay")
     errs = {}
     for i, uv, _res, _inl, _en in ov.reprojections(p):
-        name = LINES[i]
+        name = paired[i]
         truth = cb.photo_line(world[name], inset=0.0, n=200)
         errs[name] = {"n_points": len(uv), "max_px": round(float(curve_distance(uv, truth[5:-5]).max()), 3)}
     ST["reprojections"] = errs
@@ -217,15 +220,20 @@ def pair_and_solve(img):
     top = yield from guilib.scan(img)
     yield from guilib.press(need(top, "draw_lines"), "drawing button (stop)", lambda: not draw.STATE["running"])
     yield 1.0
+    shot("solved_curved_reprojections")
+    img.spaces.active.show_region_ui = False            # the photo as large as the editor allows
+    yield 1.0
     with override(img):
         bpy.ops.image.view_all(fit_view=True)
     yield 1.5
-    shot("solved_curved_reprojections")
+    shot("solved_curved_reprojections_large")
     reg = region(img)
     size = tuple(p.image.size)
     a = guilib.screen_of(reg, size, (0, 0))
     b = guilib.screen_of(reg, size, size)
     crop(last_shot(), os.path.join(OUT, "crop_photo_reprojections.png"), (a[0], a[1], b[0], b[1]))
+    img.spaces.active.show_region_ui = True
+    yield 1.0
 
 
 def look_through(img, v3d):
@@ -236,8 +244,8 @@ def look_through(img, v3d):
     yield 1.5
     sh = v3d.spaces.active.shading
     sh.type = 'WIREFRAME'
-    sh.wireframe_color_type = 'SINGLE'
-    sh.single_color = (1.0, 0.2, 0.9)
+    sh.wireframe_color_type = 'OBJECT'
+    bpy.data.objects["Board"].color = (1.0, 0.2, 0.9, 1.0)
     v3d.spaces.active.overlay.show_floor = False
     v3d.spaces.active.overlay.show_axis_x = v3d.spaces.active.overlay.show_axis_y = False
     yield 1.5

@@ -17,7 +17,7 @@ def test_distorted_photo_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     for name, s in st["snaps"].items():
         assert s["made"] and s["n_samples"] > 2, (name, s)
         assert s["coverage"] > 0.97 and s["max_off_curve"] < 0.6, (name, s)
-    assert max(s["sagitta_px"] for s in st["snaps"].values()) > 5.0, "the lines are visibly curved"
+    assert max(s["sagitta_px"] for s in st["snaps"].values()) > 4.0, "the lines are visibly curved"
     # 3: Solve with Estimate Distortion k1: k1 and its σ reported; the pose close to the truth (k2 is not
     # estimated, so k1 absorbs some of it); the reprojections are curves on the curved edges
     sv = st["solve"]
