@@ -13,9 +13,10 @@ blur, noise, JPEG at quality 80), so the board's long grid lines are visibly cur
    the reprojected world lines are curves lying on the curved edges (measured against the true curves);
 4. Look Through (its button), the 3D Viewport in wireframe: the board's edges over the undistorted background,
    screenshots of the whole frame and of its four corners;
-5. Blender's own undistortion, the one Render Undistorted shows: a photo of dots at the solver's distorted
-   projections of 3D points spread over the whole frame gets a Movie Clip with the camera's intrinsics
-   (``camera.set_clip_intrinsics``), and the Movie Clip Editor's Build Proxy writes it undistorted
+5. Blender's own undistortion, the one Render Undistorted shows: a photo of round dots (in the pinhole image)
+   at 3D points whose projections spread over the whole frame, seen through the solved lens, gets a Movie Clip
+   with the camera's intrinsics (``camera.set_clip_intrinsics``), and the Movie Clip Editor's Build Proxy writes
+   it undistorted
    (``BKE_tracking_undistort_frame``, as the camera background); each dot's centroid there against
    ``world_to_camera_view`` of its 3D point through the Blender camera.
 
@@ -200,7 +201,7 @@ def pair_and_solve(img):
     p = photo()
     R_s = np.array(p.rotation).reshape(3, 3)
     R_t = cb.POSE[0]
-    ang = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(R_s @ R_t.T) - 1) / 2))))
+    ang = math.degrees(2.0 * math.asin(min(1.0, float(np.linalg.norm(R_s - R_t)) / (2.0 * math.sqrt(2.0)))))
     C_s = -R_s.T @ np.array(p.translation)
     C_t = -R_t.T @ cb.POSE[1]
     ST["solve"] = {"reports": guilib.new_reports(before), "rms": p.rms_px, "k1": p.solved_k1, "std_k1": p.std_k1,
@@ -271,9 +272,11 @@ def look_through(img, v3d):
 
 # --- Blender's own undistortion (Build Proxy, Undistorted) ---------------------------------------------------
 
-def _dots(K, R, t, n=(9, 7), margin=10.0, sigma=1.2):
-    """3D points (N, 3) on the board plane's depth range whose pinhole projections cover the frame; their photo
-    of Gaussian dots at the solver's distorted projections, saved as a 16-bit PNG."""
+def _dots(K, R, t, n=(9, 7), margin=14.0, sigma=2.5):
+    """3D points (N, 3) at 0.2-0.4 m whose pinhole projections cover the frame; their photo, saved as a PNG:
+    round dots of ``sigma`` px in the pinhole image (as small discs in the world would be), seen through K's lens
+    (each photo pixel shows the dots at its undistorted position), so the undistorted dots are round again and
+    their centroids unbiased (dots round on the photo would come out stretched towards the corners)."""
     distortion = mod("solver.distortion")
     xs = np.linspace(margin, K.width - margin, n[0])
     ys = np.linspace(margin, K.height - margin, n[1])
@@ -281,15 +284,15 @@ def _dots(K, R, t, n=(9, 7), margin=10.0, sigma=1.2):
     depth = np.linspace(0.2, 0.4, len(uv))
     xc = np.column_stack([(uv[:, 0] - K.cx) / K.fx, (uv[:, 1] - K.cy) / K.fy, np.ones(len(uv))]) * depth[:, None]
     X = (xc - t) @ R
-    dots = distortion.distort(K, uv)
     W, H = K.width, K.height
-    gx, gy = np.arange(W) + 0.5, np.arange(H) + 0.5
+    P = np.stack(np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5), axis=-1)
+    Pu = distortion.undistort(K, P)
     a = np.zeros((H, W))
-    for x, y in dots:
-        a += np.exp(-((gy[:, None] - y) ** 2 + (gx[None, :] - x) ** 2) / (2 * sigma ** 2))
+    for x, y in uv:
+        a += np.exp(-((Pu[..., 0] - x) ** 2 + (Pu[..., 1] - y) ** 2) / (2 * sigma ** 2))
     im = bpy.data.images.new("dots", W, H)
     px = np.ones((H, W, 4), np.float32)
-    px[..., :3] = np.clip(a, 0, 1)[::-1, :, None]
+    px[..., :3] = np.clip(np.nan_to_num(a), 0, 1)[::-1, :, None]
     im.pixels.foreach_set(px.ravel())
     im.filepath_raw, im.file_format = DOTS, 'PNG'
     im.save()
@@ -346,17 +349,18 @@ def blender_undistortion():
     for Xi in X:
         u, v, _z = world_to_camera_view(scene, cam, Vector(Xi))
         x, y = u * W, (1 - v) * H
-        c0, c1, r0, r1 = int(x) - 5, int(x) + 6, int(y) - 5, int(y) + 6
-        patch = g[max(r0, 0):r1, max(c0, 0):c1]
-        patch = np.clip(patch - np.median(g), 0, None)
-        cols, rows = np.meshgrid(np.arange(max(c0, 0), c1) + 0.5, np.arange(max(r0, 0), r1) + 0.5)
+        # a window of 4 σ each side, centred on the expected place
+        c0, c1 = max(int(round(x)) - 10, 0), min(int(round(x)) + 10, W)
+        r0, r1 = max(int(round(y)) - 10, 0), min(int(round(y)) + 10, H)
+        patch = np.clip(g[r0:r1, c0:c1] - np.median(g), 0, None)
+        cols, rows = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
         wsum = patch.sum()
         if wsum <= 0:
             errs.append(float("inf"))
             continue
         d = math.hypot(float((patch * cols).sum() / wsum) - x, float((patch * rows).sum() / wsum) - y)
         errs.append(d)
-        if min(x, W - x) < 15 and min(y, H - y) < 15:
+        if min(x, W - x) < 20 and min(y, H - y) < 20:
             corner.append(d)
     ST["undistortion"] = {"file": os.path.relpath(files[0], OUT), "size": [W, H], "n_dots": len(errs),
                           "max_px": float(max(errs)), "mean_px": float(np.mean(errs)),
