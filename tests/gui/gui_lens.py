@@ -47,7 +47,7 @@ def _load(name, path):
 
 cb = _load("chessboard", os.path.join(os.path.dirname(HERE), "blender", "chessboard.py"))  # the photo and its lens
 guilib = _load("guilib", os.path.join(HERE, "guilib.py"))
-from guilib import area, need, override, region, reports  # noqa: E402
+from guilib import area, need, override, region, reports, win  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ZIP, OUT = argv[0], argv[1]
@@ -235,6 +235,8 @@ def pair_and_solve(img):
     crop(last_shot(), os.path.join(OUT, "crop_photo_reprojections.png"), (a[0], a[1], b[0], b[1]))
     img.spaces.active.show_region_ui = True
     yield 1.0
+    mod("linepose_addon.editors").frame_image(win(), img)
+    yield 1.5
 
 
 def look_through(img, v3d):
@@ -249,7 +251,10 @@ def look_through(img, v3d):
     bpy.data.objects["Board"].color = (1.0, 0.2, 0.9, 1.0)
     v3d.spaces.active.overlay.show_floor = False
     v3d.spaces.active.overlay.show_axis_x = v3d.spaces.active.overlay.show_axis_y = False
-    yield 1.5
+    v3d.spaces.active.show_region_ui = False        # the camera frame as large as the viewport allows
+    yield 1.0
+    mod("linepose_addon.editors").frame_camera(win(), v3d, bpy.context.scene, photo().camera)
+    yield 2.0
     cam = photo().camera
     ST["look"] = {"reports": guilib.new_reports(before), "perspective": r3d.view_perspective,
                   "backgrounds": [b.source for b in cam.data.background_images],
@@ -268,6 +273,8 @@ def look_through(img, v3d):
     for tag, (cx, cy) in {"top_left": (x0, y0), "top_right": (x1 - w, y0), "bottom_left": (x0, y1 - h),
                           "bottom_right": (x1 - w, y1 - h)}.items():
         crop(src, os.path.join(OUT, f"crop_corner_{tag}.png"), (cx, cy, cx + w, cy + h))
+    v3d.spaces.active.show_region_ui = True
+    yield 1.0
 
 
 # --- Blender's own undistortion (Build Proxy, Undistorted) ---------------------------------------------------
