@@ -166,8 +166,9 @@ def draw_lines(img):
             cover = float(np.hypot(*(s[-1] - s[0]))) / chord
             mid = truth[len(truth) // 2]
             sag = float(curve_distance(np.array([truth[0], truth[-1]]), mid[None])[0])
+            gap = float(np.hypot(*np.diff(s, axis=0).T).max()) / max(float(np.hypot(*(s[-1] - s[0]))), 1e-9)
             rec.update(uid=line.uid, n_samples=len(s), coverage=round(cover, 3), max_off_curve=round(float(d.max()), 3),
-                       sagitta_px=round(sag, 1))
+                       largest_gap=round(gap, 3), sagitta_px=round(sag, 1))
         ST["snaps"][name] = rec
         log(f"{name}: {rec}")
     gui.click(*map(int, guilib.screen_of(reg, size, (620, 20))))
