@@ -47,12 +47,7 @@ def apply(headless, photo, a, log) -> None:
         log(f"lens: k1 {k[0]:g}, k2 {k[1]:g}, k3 {k[2]:g}{est}")
 
 
-def report(photo) -> str:
+def report(headless, photo) -> str:
     """The solved lens for the summary line ("" for a pinhole one)."""
-    k = (photo.solved_k1, photo.solved_k2, photo.solved_k3)
-    if not any(k):
-        return ""
-    sd = (photo.std_k1, photo.std_k2, photo.std_k3)
-    parts = [f"{n} {v:.5f}" + (f" ± {s:.5f}" if s > 0 else "") for n, v, s in zip(("k1", "k2", "k3"), k, sd,
-                                                                                    strict=True) if v or s]
-    return "; lens " + ", ".join(parts)
+    text = headless.lens_summary(photo)
+    return f"; lens {text}" if text else ""

@@ -157,7 +157,7 @@ def solve(a, addon, log=print):
     log(f"{photo.name}: {len(res.inliers)} pairs, RMS {res.rms_px:.3f} px, {photo.n_inliers} inliers, "
         f"method {res.method}; camera '{cam.name}' at ({C[0]:.3f}, {C[1]:.3f}, {C[2]:.3f}), "
         f"f {res.intrinsics.fx:.2f} px = {cam.data.lens:.3f} mm on {cam.data.sensor_width:g} mm"
-        f"{lens_options.report(photo)}")
+        f"{lens_options.report(headless, photo)}")
     if a.pack_image and photo.image.packed_file is None:
         photo.image.pack()
     return photo

@@ -18,7 +18,7 @@ from ..solver import SolverError
 from .camera import create_or_update_camera
 from .core.chain import COLLINEAR_ANGLE as COLLINEAR_ANGLE
 from .core.detection import detect_lines, detection_along, detection_at, line_from_detection
-from .core.lens import lens_from_clip, set_lens
+from .core.lens import lens_from_clip, lens_summary, set_lens
 from .core.lines import add_lines_3d_from_edit_mesh, remove_line_2d, remove_line_3d
 from .core.pairs import enabled_line_samples, enabled_pairs, line_samples, pair_lines, set_line_samples, unpair
 from .core.pairs_io import export_pairs, import_pairs
@@ -62,6 +62,7 @@ __all__ = [
     "export_pairs",
     "import_pairs",
     "lens_from_clip",
+    "lens_summary",
     "line_from_detection",
     "line_samples",
     "pair_lines",

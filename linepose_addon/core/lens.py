@@ -75,3 +75,12 @@ def set_lens(photo, distortion=None, estimate: str | None = None) -> tuple[float
     if estimate is not None:
         photo.estimate_distortion = ESTIMATE_ITEMS[estimate]
     return k
+
+
+def lens_summary(photo) -> str:
+    """The last solve's lens in words, "k1 -0.26377 ± 0.00091, k2 0.01000" (± for the estimated coefficients;
+    the zero ones left out); "" for a pinhole lens."""
+    k = (photo.solved_k1, photo.solved_k2, photo.solved_k3)
+    sd = (photo.std_k1, photo.std_k2, photo.std_k3)
+    return ", ".join(f"{n} {v:.5f}" + (f" ± {s:.5f}" if s > 0 else "")
+                     for n, v, s in zip(("k1", "k2", "k3"), k, sd, strict=True) if v or s)

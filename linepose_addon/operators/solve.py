@@ -36,7 +36,8 @@ class LINEPOSE_OT_solve(bpy.types.Operator):
             headless.create_or_update_camera(scene, photo)
         n = len(res.inliers) + len(res.point_inliers)   # photo.n_inliers counts lines + points
         focal = f", f {res.intrinsics.fx:.1f} px" if photo.estimate_focal else ""
-        msg = f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}"
+        lens = headless.lens_summary(photo)
+        msg = f"Solved: RMS {res.rms_px:.3f} px, {photo.n_inliers}/{n} inliers{focal}" + (f", {lens}" if lens else "")
         # a small RMS does not tell a curved lens: the lines' own edges do (issue 14); once the lens has
         # coefficients, what is checked is the bow left in the undistorted lines (issue 10)
         undistorted = any(photo_distortion(photo))

@@ -103,3 +103,11 @@ def test_set_lens_bad_values_change_nothing(linepose, scene):
         with pytest.raises(linepose.linepose_addon.headless.LinePoseError, match=msg):
             headless.set_lens(photo, bad, est)
         assert lp_helpers.state(scene) == before
+
+
+def test_solve_report_says_the_lens(linepose, synthetic_photo, capfd):
+    photo = _estimated_photo(linepose, synthetic_photo)
+    assert bpy.ops.linepose.solve(update_camera=False) == {'FINISHED'}
+    out = capfd.readouterr().out
+    assert "Solved: RMS" in out and f"k1 {photo.solved_k1:.5f} ± {photo.std_k1:.5f}" in out, out
+    assert linepose.linepose_addon.headless.lens_summary(photo).startswith("k1 -0.")
