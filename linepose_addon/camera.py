@@ -33,8 +33,9 @@ the camera's background is the photo as a Movie Clip whose tracking camera carri
 (:func:`set_clip_intrinsics`), shown with Render Undistorted: Blender undistorts it on the fly and the model lines
 up with it across the frame. Blender undistorts clips in libmv's pixel coordinates (pixel centres at whole numbers,
 rows counted from the bottom), so the principal point in the clip's pixels is ``(cx - 0.5, height - cy - 0.5)``
-(tests/blender/test_lens_camera.py renders a clip undistorted by Blender and finds known dots where the solver's
-undistortion puts them).
+(tests/blender/test_lens_camera.py checks these parameters, read as libmv reads them, against the solver's lens;
+tests/gui/gui_lens.py has Blender undistort a photo of dots through them and finds each dot within 0.02 px of
+where the camera sees its 3D point, corners included).
 """
 
 import os
