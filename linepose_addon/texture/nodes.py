@@ -11,7 +11,8 @@ import bpy
 import numpy as np
 
 from .common import DEPTH_PREFIX, GROUP_PREFIX, ProjectionOptions
-from .views import PhotoView, camera_matrix, check_view, depth_image, view_parts
+from .lens import Lens
+from .views import PhotoView, camera_matrix, check_view, depth_image, view_lens, view_parts
 
 
 class NodeBuilder:
@@ -74,15 +75,59 @@ def _camera_local(b: NodeBuilder, P, V: np.ndarray):
     return sep.outputs[0], sep.outputs[1], sep.outputs[2]
 
 
-def _weight(b: NodeBuilder, view: PhotoView, opts: ProjectionOptions, vis, cos, u, v, Z, edge_dist, fx: float):
+def _combine(b: NodeBuilder, u, v):
+    """The vector (u, v, 0) of two float sockets (an image texture's coordinates)."""
+    uv = b.node("ShaderNodeCombineXYZ")
+    b.feed(uv.inputs[0], u)
+    b.feed(uv.inputs[1], v)
+    return uv.outputs[0]
+
+
+def _border(b: NodeBuilder, s):
+    """min(s, 1 − s): the distance of an image-space coordinate to the nearer border (< 0 outside)."""
+    return b.math("MINIMUM", s, b.math("SUBTRACT", 1.0, s))
+
+
+def _lens_nodes(b: NodeBuilder, qx, qy, coefficients, lens: Lens):
+    """The photo's lens in nodes (lens.py): from ``q = (X/Z, Y/Z)`` to the distorted image-space point
+    ``(u_d, v_d)``; also the factor (1 inside the photo and the fold radius, else 0) and the borders of
+    ``u_d``, ``v_d`` (:func:`_border`)."""
+    ax, bx, ay, by = coefficients
+    k1, k2, k3 = lens.k
+    r2 = b.math("MULTIPLY_ADD", qx, qx, b.math("MULTIPLY", qy, qy))
+    terms = [k1, k2, k3]
+    while terms[-1] == 0.0:              # the zero high terms left out (lens_of: not all are zero)
+        terms.pop()
+    poly = terms.pop()                   # k1 + r²·(k2 + r²·k3), Horner
+    while terms:
+        poly = b.math("MULTIPLY_ADD", r2, poly, terms.pop())
+    L = b.math("MULTIPLY_ADD", r2, poly, 1.0)
+    ud = b.math("MULTIPLY_ADD", b.math("MULTIPLY", qx, L), ax, bx)
+    vd = b.math("MULTIPLY_ADD", b.math("MULTIPLY", qy, L), ay, by)
+    du, dv = _border(b, ud), _border(b, vd)
+    inside = b.math("GREATER_THAN", b.math("MINIMUM", du, dv), 0.0)
+    if np.isfinite(lens.fold_r2):
+        inside = b.math("MULTIPLY", inside, b.math("LESS_THAN", r2, lens.fold_r2))
+    return ud, vd, inside, du, dv
+
+
+def _weight(b: NodeBuilder, view: PhotoView, opts: ProjectionOptions, vis, cos, u, v, Z, edge_dist, fx: float,
+            lens_borders=None):
     """The blending weight (see projection.py): visibility × frame-border and depth-edge feathering × view
-    angle ramp × (photo pixels per square metre)^power."""
+    angle ramp × (photo pixels per square metre)^power. ``lens_borders``: the distorted point's (du, dv) borders
+    when the photo's lens distorts (the nearer border ramps)."""
     w_px, h_px = view.size
     # feathering: frame border (0 at the border) and depth edges (from 1/(F+1) on an edge pixel to 1 at
     # F pixels away; never 0, so the support is the same as without feathering)
     F = max(opts.feather_px, 1e-3)
-    bu = b.math("MULTIPLY", b.math("MINIMUM", u, b.math("SUBTRACT", 1.0, u)), w_px / F, clamp=True)
-    bv = b.math("MULTIPLY", b.math("MINIMUM", v, b.math("SUBTRACT", 1.0, v)), h_px / F, clamp=True)
+    du = _border(b, u)
+    if lens_borders is not None:
+        du = b.math("MINIMUM", du, lens_borders[0])
+    bu = b.math("MULTIPLY", du, w_px / F, clamp=True)
+    dv = _border(b, v)
+    if lens_borders is not None:
+        dv = b.math("MINIMUM", dv, lens_borders[1])
+    bv = b.math("MULTIPLY", dv, h_px / F, clamp=True)
     be = b.math("MULTIPLY_ADD", edge_dist, 1.0 / (F + 1.0), 1.0 / (F + 1.0), clamp=True)
     # view angle: ramp from min_cos to ramp_cos
     k = 1.0 / (opts.ramp_cos - opts.min_cos)
@@ -112,21 +157,28 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
         _group_interface(ng)
     ng.nodes.clear()
     b = NodeBuilder(ng)
-    V, (ax, bx, ay, by) = view_parts(view, A)
+    V, coefficients = view_parts(view, A)
+    ax, bx, ay, by = coefficients
+    lens = view_lens(view, A)
     C = np.array(view.camera.matrix_world.translation, dtype=np.float64)
 
     geo = b.node("ShaderNodeNewGeometry")
     P = geo.outputs["Position"]
     X, Y, Z = _camera_local(b, P, V)
-    u = b.math("MULTIPLY_ADD", b.math("DIVIDE", X, Z), ax, bx)
-    v = b.math("MULTIPLY_ADD", b.math("DIVIDE", Y, Z), ay, by)
-    uv = b.node("ShaderNodeCombineXYZ")
-    b.feed(uv.inputs[0], u)
-    b.feed(uv.inputs[1], v)
-    uvv = uv.outputs[0]
+    qx = b.math("DIVIDE", X, Z)
+    u = b.math("MULTIPLY_ADD", qx, ax, bx)
+    qy = b.math("DIVIDE", Y, Z)
+    v = b.math("MULTIPLY_ADD", qy, ay, by)
+    uvv = _combine(b, u, v)
+    lens_borders = None
+    if lens is not None:   # the photo through its lens; the depth map stays pinhole (read at u, v)
+        ud, vd, in_photo, *lens_borders = _lens_nodes(b, qx, qy, coefficients, lens)
+        photo_uv = _combine(b, ud, vd)
+    else:
+        photo_uv = uvv
 
     photo = b.node("ShaderNodeTexImage", image=view.image, interpolation='Linear', extension='EXTEND')
-    b.feed(photo.inputs["Vector"], uvv)
+    b.feed(photo.inputs["Vector"], photo_uv)
     # CLIP: outside the frame the depth reads 0, which fails the visibility test below (the in-frame test)
     dtex = b.node("ShaderNodeTexImage", image=depth_img, interpolation='Closest', extension='CLIP')
     b.feed(dtex.inputs["Vector"], uvv)
@@ -137,10 +189,13 @@ def projection_group(view: PhotoView, depth_img: bpy.types.Image, A: np.ndarray,
     # w < d (1 + rel) + abs  <=>  Z > -d (1 + rel) - abs
     neg_thr = b.math("MULTIPLY_ADD", d_map, -(1.0 + opts.rel_bias), -opts.abs_bias)
     vis = b.math("MULTIPLY", b.math("GREATER_THAN", Z, neg_thr), b.math("LESS_THAN", Z, -1e-4))
+    if lens is not None:
+        vis = b.math("MULTIPLY", vis, in_photo)
     to_cam = b.vmath("NORMALIZE", b.vmath("SUBTRACT", tuple(C), P))
     cos = b.vmath("DOT_PRODUCT", geo.outputs["True Normal"], to_cam)
     if weighted:
-        weight = _weight(b, view, opts, vis, cos, u, v, Z, edge_dist, fx=abs(ax) * 2.0 * view.size[0])
+        weight = _weight(b, view, opts, vis, cos, u, v, Z, edge_dist, fx=abs(ax) * 2.0 * view.size[0],
+                         lens_borders=lens_borders)
     else:
         # one photo alone: only Weight > 0 matters (same support as the weighted form)
         weight = b.math("MULTIPLY", vis, b.math("GREATER_THAN", cos, opts.min_cos))

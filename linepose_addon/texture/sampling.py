@@ -12,7 +12,11 @@ points (``texels.TexelGeometry``), term for term, so the bake and the live proje
   ``(cos·(f/w)²)^power`` (photo pixels per square metre of surface), so ``feather · quality`` is the node
   group's Weight;
 - colour: bilinear ("Linear", "Extend") at ``(u·width − 0.5, v·height − 0.5)``; 8-bit sRGB photos are
-  interpolated on their codes and decoded afterwards, as Cycles does.
+  interpolated on their codes and decoded afterwards, as Cycles does;
+- a photo whose lens distorts (``ViewCamera.lens``, see lens.py) is sampled at the DISTORTED point
+  ``(u_d, v_d)`` instead; the depth map and its edges are still read at the pinhole ``(u, v)``, a point must also
+  lie inside the photo (``0 < u_d, v_d < 1``) and inside the lens' fold radius, and the frame-border ramp is
+  that of the nearer of the two borders. With no lens every term is as above.
 
 Pixel arrays are in Blender's order (row 0 = bottom), like the depth maps (see raster.py).
 """
@@ -24,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .colour import srgb_decode
+from .lens import Lens, distort_image_space
 
 
 @dataclass
@@ -68,6 +73,7 @@ class ViewCamera:
     height: int
     depth: np.ndarray        # (height, width) float32 depth map (min-filtered), row 0 = bottom
     edge: np.ndarray         # (height, width) float32 distance to depth edges, pixels
+    lens: Lens | None = None  # the photo's distortion (None: pinhole); the depth map stays pinhole
 
     @property
     def fx(self) -> float:
@@ -107,7 +113,13 @@ def view_texels(geom, cam: ViewCamera, photo: PhotoPixels, opts, offsets: np.nda
         iz = 1.0 / Z
         u = X * iz * ax + bx
         v = Y * iz * ay + by
-    keep = np.nonzero((Z < -1e-4) & (u > 0.0) & (u < 1.0) & (v > 0.0) & (v < 1.0))[0]
+    inside = (Z < -1e-4) & (u > 0.0) & (u < 1.0) & (v > 0.0) & (v < 1.0)
+    if cam.lens is not None:
+        ud, vd, inside_photo = _through_lens(X, Y, iz, cam)
+        keep = np.nonzero(inside & inside_photo)[0]
+        ud, vd = ud[keep], vd[keep]
+    else:
+        keep = np.nonzero(inside)[0]
     cand, u, v, X, Y, Z = cand[keep], u[keep], v[keep], X[keep], Y[keep], Z[keep]
     W, H = cam.width, cam.height
     pix = np.minimum((v * H).astype(np.int64), H - 1) * W + np.minimum((u * W).astype(np.int64), W - 1)
@@ -119,20 +131,35 @@ def view_texels(geom, cam: ViewCamera, photo: PhotoPixels, opts, offsets: np.nda
     u, v, Z, cos, pix = u[seen], v[seen], Z[seen], cos[seen], pix[seen]
 
     F = max(opts.feather_px, 1e-3)
-    feather = np.minimum(np.minimum(u, 1.0 - u) * (W / F), 1.0)
-    feather *= np.minimum(np.minimum(v, 1.0 - v) * (H / F), 1.0)
+    if cam.lens is None:
+        su, sv = u, v                   # where the photo is sampled, whose border the feathering ramps from
+        feather = np.minimum(np.minimum(u, 1.0 - u) * (W / F), 1.0)
+        feather *= np.minimum(np.minimum(v, 1.0 - v) * (H / F), 1.0)
+    else:                               # the nearer of the two borders: the pinhole frame's, the photo's
+        su, sv = ud[seen], vd[seen]
+        feather = np.minimum(np.minimum(np.minimum(u, 1.0 - u), np.minimum(su, 1.0 - su)) * (W / F), 1.0)
+        feather *= np.minimum(np.minimum(np.minimum(v, 1.0 - v), np.minimum(sv, 1.0 - sv)) * (H / F), 1.0)
     feather *= np.minimum((np.take(cam.edge.ravel(), pix) + 1.0) / (F + 1.0), 1.0)
     ramp = np.clip((cos - opts.min_cos) / (opts.ramp_cos - opts.min_cos), 0.0, 1.0)
     ppm = cam.fx / 100.0 / -Z
     quality = ramp * np.power(np.maximum(cos, 1e-6) * ppm * ppm, opts.power)
 
-    colour, clipped = sample_bilinear(photo, u * W, v * H)
+    colour, clipped = sample_bilinear(photo, su * W, sv * H)
     if offsets is not None and len(offsets):
         for pts in offsets:
             colour += _colour_at(pts[:, idx], cam, photo)
         colour /= np.float32(1 + len(offsets))
     clean = (feather >= 1.0) & (ramp >= 1.0) & ~clipped
     return ViewTexels(index=idx, colour=colour, feather=feather, quality=quality, clean=clean, clipped=clipped)
+
+
+def _through_lens(X: np.ndarray, Y: np.ndarray, iz: np.ndarray, cam: ViewCamera):
+    """(u_d, v_d, inside) of camera-local points (K,) (``iz`` = 1/Z): their place in the distorted photo (image
+    space, lens.py) and whether the photo has them (inside it, inside the lens' fold radius)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        ud, vd, r2 = distort_image_space(X * iz, Y * iz, cam.coefficients, cam.lens)
+        inside = (ud > 0.0) & (ud < 1.0) & (vd > 0.0) & (vd < 1.0) & (r2 < cam.lens.fold_r2)
+    return ud, vd, inside
 
 
 def texels_between(view: ViewTexels, lo: int, hi: int) -> ViewTexels:
@@ -178,8 +205,12 @@ def _colour_at(points: np.ndarray, cam: ViewCamera, photo: PhotoPixels) -> np.nd
     X, Y, Z = (V[k, 0] * points[0] + V[k, 1] * points[1] + V[k, 2] * points[2] + V[k, 3] for k in range(3))
     ax, bx, ay, by = cam.coefficients
     Z = np.minimum(Z, -1e-9)
-    u = X / Z * ax + bx
-    v = Y / Z * ay + by
+    if cam.lens is not None:
+        with np.errstate(invalid="ignore", over="ignore"):
+            u, v, _r2 = distort_image_space(X / Z, Y / Z, cam.coefficients, cam.lens)
+    else:
+        u = X / Z * ax + bx
+        v = Y / Z * ay + by
     return sample_bilinear(photo, u * cam.width, v * cam.height)[0]
 
 

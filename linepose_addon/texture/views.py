@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """A photo and the camera that took it (``PhotoView``): checks, its world -> clip matrix, its depth map (as an
-image for the shader, as arrays for the bake), its pixels as NumPy arrays."""
+image for the shader, as arrays for the bake), its lens, its pixels as NumPy arrays."""
 
 from __future__ import annotations
 
@@ -9,18 +9,23 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
+from ..properties import LinePoseError, lens_intrinsics
 from .common import DEPTH_PREFIX, FAR_DEPTH, ProjectionError, ProjectionOptions
+from .lens import Lens, fold_message, lens_of
 from .raster import depth_buffer, depth_edge_distance, min_filter3, perspective_coefficients
 from .sampling import PhotoPixels, ViewCamera
 
 
 @dataclass
 class PhotoView:
-    """One photo and the camera that took it."""
+    """One photo and the camera that took it; ``distortion`` (k1, k2, k3) is the lens the photo was taken
+    through (Blender's POLYNOMIAL model, solver/distortion.py): the projection samples the photo as it is,
+    through it. (0, 0, 0): a pinhole photo."""
 
     name: str
     image: bpy.types.Image
     camera: bpy.types.Object
+    distortion: tuple = (0.0, 0.0, 0.0)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -40,11 +45,43 @@ def check_view(view: PhotoView) -> None:
         raise ProjectionError(f"Photo '{view.name}' has no camera yet: solve it and create its camera first")
     if cam.data.type != 'PERSP':
         raise ProjectionError(f"Camera '{cam.name}' of photo '{view.name}' is not a perspective camera")
+    view_lens(view)
+
+
+def view_lens(view: PhotoView, A: np.ndarray | None = None) -> Lens | None:
+    """The view's ``Lens`` (None: pinhole). ProjectionError if its coefficients are not numbers or fold the
+    image over inside the camera's frame. ``A``: the view's world -> clip matrix, if at hand."""
+    try:
+        lens = lens_of(view.distortion)
+    except (TypeError, ValueError) as exc:
+        raise ProjectionError(f"Photo '{view.name}': {exc}") from None
+    if lens is None:
+        return None
+    _V, coefficients = view_parts(view, camera_matrix(view) if A is None else A)
+    msg = fold_message(lens, coefficients)
+    if msg is not None:
+        raise ProjectionError(f"Photo '{view.name}' cannot be projected: {msg}")
+    return lens
+
+
+def photo_lens(photo) -> tuple[float, float, float]:
+    """The lens (k1, k2, k3) a ``LinePosePhoto``'s camera was made with: its last solve's (the coefficients
+    the pose was solved with, which the camera's background and the overlays show), else its current ones
+    (``properties.lens_intrinsics``). ProjectionError when they fold the image over."""
+    if photo.solved:
+        return (float(photo.solved_k1), float(photo.solved_k2), float(photo.solved_k3))
+    try:
+        return tuple(float(v) for v in lens_intrinsics(photo).distortion)
+    except LinePoseError as exc:
+        raise ProjectionError(str(exc)) from None
 
 
 def view_from_photo(photo) -> PhotoView:
-    """A ``PhotoView`` of a ``LinePosePhoto`` (ProjectionError if it has no image or camera)."""
+    """A ``PhotoView`` of a ``LinePosePhoto`` with its lens (ProjectionError if it has no image or camera, or
+    a lens that folds the image over)."""
     view = PhotoView(name=photo.name, image=photo.image, camera=photo.camera)
+    if photo.image is not None and photo.camera is not None:
+        view.distortion = photo_lens(photo)
     check_view(view)
     return view
 
@@ -188,11 +225,12 @@ def view_camera(view: PhotoView, depsgraph=None, *, opts: ProjectionOptions | No
         depsgraph = bpy.context.evaluated_depsgraph_get()
     A = camera_matrix(view, depsgraph)
     V, coefficients = view_parts(view, A)
+    lens = view_lens(view, A)
     depth, edge = depth_map(view, depsgraph, opts=opts, A=A)
     w, h = view.size
     return ViewCamera(V=V, coefficients=coefficients,
                       centre=np.array(view.camera.matrix_world.translation, dtype=np.float64), width=w, height=h,
-                      depth=depth, edge=edge)
+                      depth=depth, edge=edge, lens=lens)
 
 
 _LINEAR_SPACES = {"Linear", "Linear Rec.709", "Linear CIE-XYZ E", "Linear CIE-XYZ D65", "Non-Color", "Raw",
