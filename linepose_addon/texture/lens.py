@@ -72,8 +72,8 @@ def fold_message(lens: Lens | None, coefficients) -> str | None:
         return None
     k1, k2, k3 = lens.k
     return (f"its lens distortion (k1, k2, k3) = ({k1:g}, {k2:g}, {k3:g}) folds the image over at the normalised "
-            f"radius {math.sqrt(lens.fold_r2):.4g}, inside the frame (its farthest corner is at {r_c:.4g}): "
-            "correct k1..k3 (Intrinsics) and solve again")
+            f"radius {math.sqrt(lens.fold_r2):.4g}, inside the camera's frame (its farthest corner is at {r_c:.4g}): "
+            "correct k1..k3 (Intrinsics) or the camera's focal length, then solve and update the camera")
 
 
 def distort_image_space(qx: np.ndarray, qy: np.ndarray, coefficients, lens: Lens):
