@@ -25,6 +25,12 @@ For each photo (a ``PhotoView``: the image and the Blender camera that sees it):
    pixels per square metre of surface, i.e. the image resolution on the surface. Every factor is > 0 wherever
    the photo sees the point, so the blended coverage is exactly the union of the single-photo coverages.
 
+**Lens.** A photo taken through a distorting lens (``PhotoView.distortion``, k1..k3 of the POLYNOMIAL model)
+is read as it is, through the lens: the pinhole point of step 1 is distorted in math nodes (``texture/lens.py``)
+and the ORIGINAL photo is sampled there; the depth map of step 2 stays pinhole and is read at the pinhole point.
+A point gets the photo only inside the pinhole frame, inside the photo and inside the lens' fold radius. A lens
+that folds the image over inside the frame is refused (ProjectionError). With k = 0 no lens nodes are made.
+
 The projection material shows ``Σ wᵢ cᵢ / Σ wᵢ`` as emission where ``Σ wᵢ > 0`` and the object's original
 material (or a fill colour) elsewhere, in Material Preview and in renders. Re-running after a new solve rebuilds
 the depth maps and matrices. The bake (``bake.py``) evaluates the same terms with NumPy at the texels
@@ -35,7 +41,8 @@ Where the parts live
 This module is the front door of the names CONTRACTS.md lists ("texture"); the code is in
 :mod:`linepose_addon.texture`: ``raster`` (pure NumPy: projecting points, near-plane clipping, the depth
 rasteriser, depth edges), ``views`` (``PhotoView``, ``camera_matrix``, the depth map image of step 2), ``nodes``
-(the node group of steps 1-3 and the blend of several), ``materials`` (the projection material and the
+(the node group of steps 1-3 and the blend of several), ``lens`` (pure NumPy: the lens in image space, its fold),
+``materials`` (the projection material and the
 bookkeeping of the originals) and ``common`` (errors, ``ProjectionOptions``, the names of the data left behind).
 """
 

@@ -5,6 +5,7 @@
 - ``colour``     pure NumPy: the sRGB transfer functions of the baked PNG
 - ``texels``     pure NumPy: the texels of a UV layout as surface points, the margin around the islands
 - ``sampling``   pure NumPy: what one photo sees of the texels (the projection node group's terms)
+- ``lens``       pure NumPy (and solver.distortion): where a pinhole point lies in the distorted photo, the fold
 - ``leveling``   pure NumPy: exposure and colour gains between photos, local (seam) corrections
 - ``composite``  pure NumPy: view selection and the blend of several photos at the texels
 - ``common``     what every part shares: the errors, ``ProjectionOptions``, the names of the data it leaves

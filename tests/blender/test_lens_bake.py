@@ -245,6 +245,13 @@ def test_numpy_bake_and_projection_nodes_sample_the_photo_through_the_lens(mods,
     assert err.max() < 0.02, err.max()
     assert both.sum() > 0.95 * ok.sum() and err_c.max() < 0.05, err_c.max()
     assert int((cyc_cov ^ res.covered).sum()) <= 0.01 * res.covered.sum()
+    # points spread over each texel's footprint go through the lens too: their mean is near the centre's (the
+    # mapping's curvature over a texel spanning several photo px), not the pinhole points' (up to 13 px away)
+    four = bake.bake_photos(scene, obj, [view], str(tmp_path / "coords4.png"),
+                            bake.BakeOptions(size=N, margin=0, samples=4))
+    err4 = np.linalg.norm(px(four.linear) - expect, axis=-1)[ok & four.covered]
+    print(f"[lens sampling] 4 samples per texel: max {err4.max():.4f} px")
+    assert np.array_equal(four.covered, res.covered) and err4.max() < 0.5, err4.max()
 
 
 # --- the node group against the NumPy bake on the sample ------------------------------------------------------
