@@ -25,7 +25,9 @@ import chessboard as cb
 import numpy as np
 import pytest
 from lp_helpers import load_json, state
-from mathutils import Matrix, Vector
+from mathutils import Vector
+from test_level_bake import numpy_vs_cycles
+from test_texture import coords_image, quad_texel_points, steep_quad
 
 LENS = (-0.25, 0.05, 0.0)
 
@@ -172,58 +174,23 @@ def test_chessboard_corners_land_where_the_uv_layout_puts_them(mods, scene, tmp_
 
 # --- where the photo is sampled: NumPy and Cycles against the solver ------------------------------------------
 
-def _coords_image(W, H):
-    """A float "photo" whose every pixel holds the image-space coordinates (u, v) of its centre."""
-    img = bpy.data.images.new("coords", W, H, alpha=True, float_buffer=True)
-    img.colorspace_settings.is_data = True
-    jj, ii = np.mgrid[0:H, 0:W]
-    px = np.zeros((H, W, 4), np.float32)
-    px[..., 0] = (ii + 0.5) / W
-    px[..., 1] = (jj + 0.5) / H
-    px[..., 3] = 1
-    img.pixels.foreach_set(px.ravel())
-    return img
-
-
-def _look_at(C, target):
-    z = np.asarray(target, float) - C
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.stack([x, y, z])
-    return R, -R @ C
-
-
 def test_numpy_bake_and_projection_nodes_sample_the_photo_through_the_lens(mods, scene, tmp_path):
     proj, bake, solver, geometry = mods["projection"], mods["bake"], mods["solver"], mods["geometry"]
-    me = bpy.data.meshes.new("quad")
-    me.from_pydata([(0, 0, 0), (6, 0, 0), (6, 6, 0), (0, 6, 0)], [], [(0, 1, 2, 3)])
-    uv = me.uv_layers.new(name="UVMap")
-    for loop, (s, t) in zip(me.loops, [(0, 0), (1, 0), (1, 1), (0, 1)]):
-        uv.data[loop.index].uv = (s, t)
-    me.materials.append(bpy.data.materials.new("quad"))   # (a slot for the Cycles bake's material)
-    obj = bpy.data.objects.new("Quad", me)
-    scene.collection.objects.link(obj)
-    obj.matrix_world = Matrix.Translation((1.0, -2.0, 0.5)) @ Matrix.Rotation(0.3, 4, "Z")
-    bpy.context.view_layer.update()
+    obj = steep_quad(scene)
     W, H = 320, 240
     K = solver.Intrinsics(width=W, height=H, fx=230.0, cx=150.0, cy=131.0).with_distortion((-0.2, 0.03, -0.002))
-    R, t = _look_at(np.array([0.5, -4.0, 2.0]), np.array(obj.matrix_world @ Vector((3, 3, 0))))
+    R, t = cb.look_at(np.array([0.5, -4.0, 2.0]), np.array(obj.matrix_world @ Vector((3, 3, 0))))
     cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
     scene.collection.objects.link(cam)
     mods["camera"].apply_intrinsics(cam, scene, solver.Intrinsics(width=W, height=H, fx=230.0, cx=150.0, cy=131.0))
     cam.matrix_world = mods["camera"].pose_to_blender_matrix_world(R, t)
     bpy.context.view_layer.update()
-    view = proj.PhotoView(name="coords", image=_coords_image(W, H), camera=cam, distortion=K.distortion)
+    view = proj.PhotoView(name="coords", image=coords_image(W, H), camera=cam, distortion=K.distortion)
 
     N = 64
     res = bake.bake_photos(scene, obj, [view], str(tmp_path / "coords.png"), bake.BakeOptions(size=N, margin=0))
     cyc = bench_texture.cycles_blend(bpy, np, proj, scene, obj, [view], N)
-    jv, iv = np.mgrid[0:N, 0:N]
-    local = np.stack([(iv + 0.5) / N * 6, (jv + 0.5) / N * 6, np.zeros_like(iv, dtype=float)], -1).reshape(-1, 3)
-    M = np.array(obj.matrix_world)
-    X = local @ M[:3, :3].T + M[:3, 3]
+    X, _local = quad_texel_points(obj, N)
     expect = geometry.project_points(R, t, K, X).reshape(N, N, 2)        # through the lens
     pinhole = geometry.project_points_pinhole(R, t, K, X).reshape(N, N, 2)
     inner = (expect[..., 0] > 1) & (expect[..., 0] < W - 1) & (expect[..., 1] > 1) & (expect[..., 1] < H - 1)
@@ -263,19 +230,12 @@ def test_lens_bake_matches_the_cycles_bake_of_the_projection_material(mods, samp
     vs = [views["photo"], views["photo2"]]
     for v, k in zip(vs, [(-0.12, 0.02, 0.0), (0.08, 0.0, -0.01)]):   # barrel and pincushion
         v.distortion = k
-    obj = bpy.data.objects["Building"]
     N = 256
-    cyc = bench_texture.cycles_blend(bpy, np, proj, bpy.context.scene, obj, vs, N)
-    opt = bake.BakeOptions(size=N, projection=proj.ProjectionOptions(sharpness=1.0, handover=0.0),
-                           leveling=bake.LevelOptions(enabled=False))
-    res = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "np.png"), opt)
-    cyc_cov = res.islands & (cyc[..., 0] < bench_texture.SENTINEL / 2)
+    res, cyc_cov, differ, d = numpy_vs_cycles(mods, vs, N, str(tmp_path / "np.png"))
     both = cyc_cov & res.covered
-    differ = int((cyc_cov ^ res.covered).sum())
-    d = np.abs(cyc[both] - res.linear[both])
-    plain = bake.bake_photos(bpy.context.scene, obj, [bench_texture.true_views(proj, sample, truth)[n]
-                                                       for n in ("photo", "photo2")],
-                             str(tmp_path / "plain.png"), opt)
+    pinhole = bench_texture.true_views(proj, sample, truth)
+    plain = bake.bake_photos(bpy.context.scene, bpy.data.objects["Building"], [pinhole["photo"], pinhole["photo2"]],
+                             str(tmp_path / "plain.png"), bake.BakeOptions(size=N))
     moved = np.abs(plain.linear[both & plain.covered] - res.linear[both & plain.covered]).mean()
     print(f"\n[lens numpy vs cycles {N}] coverage differs at {differ} of {cyc_cov.sum()} texels; colour difference "
           f"max {d.max():.4f}, mean {d.mean():.5f} (linear); the lens changes the colours by {moved:.4f} on average")

@@ -146,20 +146,24 @@ def test_bad_input_is_left_as_it_is(mods, views, tmp_path):
     assert not os.path.exists(path)
 
 
-def test_numpy_bake_matches_the_cycles_bake_of_the_projection_material(mods, views, tmp_path):
-    proj = mods["projection"]
+def numpy_vs_cycles(mods, vs, N, path):
+    """The NumPy bake of the views ``vs`` onto the sample's building (plain blend, no leveling) against the Cycles
+    bake of their live projection material: (NumPy BakeResult, Cycles coverage, texels whose coverage differs,
+    colour differences (K, 3) on the texels both cover)."""
+    proj, bake = mods["projection"], mods["bake"]
     obj = bpy.data.objects["Building"]
-    vs = [views["photo"], views["photo2"]]
-    N = 256
     cyc = bench_texture.cycles_blend(bpy, np, proj, bpy.context.scene, obj, vs, N)
-    bake = mods["bake"]
     opt = bake.BakeOptions(size=N, projection=proj.ProjectionOptions(sharpness=1.0, handover=0.0),
                            leveling=bake.LevelOptions(enabled=False))
-    res = bake.bake_photos(bpy.context.scene, obj, vs, str(tmp_path / "np.png"), opt)
+    res = bake.bake_photos(bpy.context.scene, obj, vs, path, opt)
     cyc_cov = res.islands & (cyc[..., 0] < bench_texture.SENTINEL / 2)
     both = cyc_cov & res.covered
-    differ = int((cyc_cov ^ res.covered).sum())
-    d = np.abs(cyc[both] - res.linear[both])
+    return res, cyc_cov, int((cyc_cov ^ res.covered).sum()), np.abs(cyc[both] - res.linear[both])
+
+
+def test_numpy_bake_matches_the_cycles_bake_of_the_projection_material(mods, views, tmp_path):
+    N = 256
+    res, cyc_cov, differ, d = numpy_vs_cycles(mods, [views["photo"], views["photo2"]], N, str(tmp_path / "np.png"))
     print(f"\n[numpy vs cycles {N}] coverage differs at {differ} of {cyc_cov.sum()} texels; colour difference "
           f"max {d.max():.4f}, mean {d.mean():.5f} (linear)")
     assert differ <= 2e-4 * cyc_cov.sum()      # ties of the float32 shader at the visibility thresholds only

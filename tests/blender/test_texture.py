@@ -53,25 +53,33 @@ def _look_at(C, target):
 
 # --- perspective correctness ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("W, H, cx, cy", [(320, 240, 150.0, 131.0), (240, 320, 127.0, 150.0)],
-                         ids=["landscape", "portrait"])
-def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H, cx, cy):
-    proj, bake, solver = mods["projection"], mods["bake"], mods["solver"]
-    # a 6 m quad (two triangles), rotated and moved, seen at a steep angle
+def steep_quad(scene):
+    """A 6 m quad (two triangles, UVs over 0..1, one material slot), rotated and moved (seen at a steep angle
+    from the cameras of the tests)."""
     me = bpy.data.meshes.new("quad")
     me.from_pydata([(0, 0, 0), (6, 0, 0), (6, 6, 0), (0, 6, 0)], [], [(0, 1, 2, 3)])
     uv = me.uv_layers.new(name="UVMap")
     for loop, (u, v) in zip(me.loops, [(0, 0), (1, 0), (1, 1), (0, 1)]):
         uv.data[loop.index].uv = (u, v)
+    me.materials.append(bpy.data.materials.new("quad"))   # (a slot, for a Cycles bake's material)
     obj = bpy.data.objects.new("Quad", me)
     scene.collection.objects.link(obj)
     obj.matrix_world = Matrix.Translation((1.0, -2.0, 0.5)) @ Matrix.Rotation(0.3, 4, "Z")
     bpy.context.view_layer.update()
-    K = solver.Intrinsics(width=W, height=H, fx=260.0, cx=cx, cy=cy)  # off-centre principal point
-    C = np.array([0.5, -5.0, 2.0])
-    R, t = _look_at(C, np.array(obj.matrix_world @ Vector((3, 3, 0))))
-    cam = _camera_from_pose(mods, scene, "cam", R, t, K)
-    # the "photo": every pixel holds the image-space coordinates of its centre (u, v), bottom-left origin
+    return obj
+
+
+def quad_texel_points(obj, N):
+    """(N, N, 3) world points of the texel centres of ``steep_quad`` baked at N x N, row 0 = bottom."""
+    jv, iv = np.mgrid[0:N, 0:N]
+    local = np.stack([(iv + 0.5) / N * 6, (jv + 0.5) / N * 6, np.zeros_like(iv, dtype=float)], -1).reshape(-1, 3)
+    M = np.array(obj.matrix_world)
+    return local @ M[:3, :3].T + M[:3, 3], local
+
+
+def coords_image(W, H):
+    """A float "photo" whose every pixel holds the image-space coordinates (u, v) of its centre (bottom-left
+    origin)."""
     img = bpy.data.images.new("coords", W, H, alpha=True, float_buffer=True)
     img.colorspace_settings.is_data = True
     jj, ii = np.mgrid[0:H, 0:W]
@@ -80,15 +88,24 @@ def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H
     px[..., 1] = (jj + 0.5) / H
     px[..., 3] = 1
     img.pixels.foreach_set(px.ravel())
-    view = proj.PhotoView(name="coords", image=img, camera=cam)
+    return img
+
+
+@pytest.mark.parametrize("W, H, cx, cy", [(320, 240, 150.0, 131.0), (240, 320, 127.0, 150.0)],
+                         ids=["landscape", "portrait"])
+def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H, cx, cy):
+    proj, bake, solver = mods["projection"], mods["bake"], mods["solver"]
+    obj = steep_quad(scene)
+    K = solver.Intrinsics(width=W, height=H, fx=260.0, cx=cx, cy=cy)  # off-centre principal point
+    C = np.array([0.5, -5.0, 2.0])
+    R, t = _look_at(C, np.array(obj.matrix_world @ Vector((3, 3, 0))))
+    cam = _camera_from_pose(mods, scene, "cam", R, t, K)
+    view = proj.PhotoView(name="coords", image=coords_image(W, H), camera=cam)
 
     N = 64
     res = bake.bake_photos(scene, obj, [view], str(tmp_path / "coords.png"), bake.BakeOptions(size=N, margin=0))
-    # texel centres in world space
-    jv, iv = np.mgrid[0:N, 0:N]
-    local = np.stack([(iv + 0.5) / N * 6, (jv + 0.5) / N * 6, np.zeros_like(iv, dtype=float)], -1).reshape(-1, 3)
+    X, local = quad_texel_points(obj, N)         # texel centres in world space
     M = np.array(obj.matrix_world)
-    X = local @ M[:3, :3].T + M[:3, 3]
     expect = solver.geometry.project_points(R, t, K, X).reshape(N, N, 2)
     got = np.stack([res.linear[..., 0] * W, (1 - res.linear[..., 1]) * H], -1)
     # photo pixels away from the frame border (where the coordinate image is clamped)
