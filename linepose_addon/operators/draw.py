@@ -27,8 +27,8 @@ again on every mouse move while an endpoint of a paired line or an enabled point
 so it is fast) and the overlay follows.
 
 The operator keeps the current mode and the history and passes each event to the mode's handler
-(:mod:`.draw_modes`); what the tool does to a photo is in :mod:`linepose_addon.linetool`, whose names below
-(hit tests, edits, live solve, snapshots, ``STATE``) are importable from here too.
+(:mod:`.draw_modes`); what the tool does to a photo (hit tests, edits, live solve, snapshots) and its state
+(``STATE``) are in :mod:`linepose_addon.linetool`.
 """
 
 import bpy
@@ -36,24 +36,13 @@ import bpy
 from .. import editors
 from ..linetool import keys, state
 from ..linetool.history import History
-from ..linetool.photo import (
-    apply_snap,
-    delete_line,
-    hit_test,
-    hit_test_point,
-    live_solve,
-    restore,
-    snap_line,
-    snap_result,
-    snapshot,
-)
+from ..linetool.photo import apply_snap, restore, snap_result, snapshot
 from ..linetool.state import STATE
 from ..properties import active_photo
 from . import draw_modes, poll_photo
 from .draw_modes import redraw
 
-__all__ = ("CLASSES", "STATE", "LINEPOSE_OT_draw_lines", "LINEPOSE_OT_snap_line_2d", "delete_line", "hit_test",
-           "hit_test_point", "live_solve", "restore", "snap_line", "snapshot")
+__all__ = ("CLASSES", "STATE", "LINEPOSE_OT_draw_lines", "LINEPOSE_OT_snap_line_2d", "draw_status_bar")
 
 
 def _photo_and_size(context):

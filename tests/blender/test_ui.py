@@ -19,8 +19,8 @@ PKG = "bl_ext.user_default.linepose.linepose_addon"
 @pytest.fixture
 def mods(linepose):
     return {name: importlib.import_module(f"{linepose.__name__}.linepose_addon.{name}") for name in
-            ("operators.draw", "operators.ui_ops", "overlay.common", "overlay.image_overlay", "overlay.timing",
-             "overlay.curves", "headless", "panels", "snapping")}
+            ("operators.draw", "linetool.photo", "operators.ui_ops", "overlay.common", "overlay.image_overlay",
+             "overlay.timing", "overlay.curves", "headless", "panels", "snapping")}
 
 
 class _View2D:
@@ -78,7 +78,7 @@ def test_region_image_conversion_convention(mods):
 def test_hit_test_endpoint_body_and_miss(scene, mods):
     import bpy
 
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     common = mods["overlay.common"]
     new_uid = importlib.import_module(f"{PKG}.properties").new_uid
     photo = _photo_with_image(bpy, scene)
@@ -87,16 +87,16 @@ def test_hit_test_endpoint_body_and_miss(scene, mods):
     size = photo.image.size[:]
     x1, y1 = common.image_to_region(reg, size, 100.0, 100.0)
     x2, y2 = common.image_to_region(reg, size, 300.0, 100.0)
-    assert draw.hit_test(photo, reg, size, x1 + 3, y1 - 2) == (ln.uid, 1)
-    assert draw.hit_test(photo, reg, size, x2 - 4, y2) == (ln.uid, 2)
-    assert draw.hit_test(photo, reg, size, (x1 + x2) / 2, y1 + 4) == (ln.uid, 0)
-    assert draw.hit_test(photo, reg, size, (x1 + x2) / 2, y1 + 30) == (None, None)
+    assert tool.hit_test(photo, reg, size, x1 + 3, y1 - 2) == (ln.uid, 1)
+    assert tool.hit_test(photo, reg, size, x2 - 4, y2) == (ln.uid, 2)
+    assert tool.hit_test(photo, reg, size, (x1 + x2) / 2, y1 + 4) == (ln.uid, 0)
+    assert tool.hit_test(photo, reg, size, (x1 + x2) / 2, y1 + 30) == (None, None)
 
 
 def test_delete_line_removes_its_pairs(scene, mods):
     import bpy
 
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     headless = mods["headless"]
     new_uid = importlib.import_module(f"{PKG}.properties").new_uid
     photo = _photo_with_image(bpy, scene)
@@ -107,17 +107,17 @@ def test_delete_line_removes_its_pairs(scene, mods):
     headless.pair_lines(photo, a.uid, 1)
     headless.pair_lines(photo, b.uid, 1)
     uid_a, uid_b = a.uid, b.uid
-    assert draw.delete_line(photo, uid_a) == 1
+    assert tool.delete_line(photo, uid_a) == 1
     assert [ln.uid for ln in photo.lines_2d] == [uid_b]
     assert [p.line_2d_uid for p in photo.pairs] == [uid_b]
-    assert draw.delete_line(photo, 999) == 0       # unknown uid: nothing changes
+    assert tool.delete_line(photo, 999) == 0       # unknown uid: nothing changes
     assert len(photo.lines_2d) == 1
 
 
 def test_snap_line_follows_the_toggle(scene, mods):
     import bpy
 
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     snapping = mods["snapping"]
     new_uid = importlib.import_module(f"{PKG}.properties").new_uid
     photo = _photo_with_image(bpy, scene, 200, 150)
@@ -131,10 +131,10 @@ def test_snap_line_follows_the_toggle(scene, mods):
     snapping.clear_cache()
     ln = _add_line(photo, new_uid, (82.5, 20.0), (78.0, 130.0))
     scene.linepose.snap_edges = False
-    assert draw.snap_line(scene, photo, ln) == ""
+    assert tool.snap_line(scene, photo, ln) == ""
     assert tuple(ln.p1) == pytest.approx((82.5, 20.0))
     scene.linepose.snap_edges = True
-    msg = draw.snap_line(scene, photo, ln)
+    msg = tool.snap_line(scene, photo, ln)
     assert "snapped" in msg, msg
     assert ln.p1[0] == pytest.approx(80.3, abs=0.15) and ln.p2[0] == pytest.approx(80.3, abs=0.15)
     assert ln.p1[1] == pytest.approx(20.0, abs=0.5)
@@ -150,11 +150,11 @@ def sample_photo(scene, mods):
 
 
 def test_live_solve_and_overlay_reprojection(scene, mods, sample_photo):
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     ov = mods["overlay.image_overlay"]
     photo = sample_photo
     assert len(photo.pairs) >= 6
-    assert draw.live_solve(scene, photo) == ""
+    assert tool.live_solve(scene, photo) == ""
     assert photo.solved and photo.rms_px < 3.0
     reps = ov.reprojections(photo)
     assert len(reps) == len(photo.pairs)
@@ -171,16 +171,16 @@ def test_live_solve_and_overlay_reprojection(scene, mods, sample_photo):
     R0 = list(photo.rotation)
     ln = l2[photo.pairs[0].line_2d_uid]
     ln.p2 = (ln.p2[0] + 25.0, ln.p2[1] - 10.0)
-    assert draw.live_solve(scene, photo) == ""
+    assert tool.live_solve(scene, photo) == ""
     assert list(photo.rotation) != R0
 
 
 def test_live_solve_too_few_pairs_changes_nothing(scene, mods, sample_photo):
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     photo = sample_photo
     while len(photo.pairs) > 3:
         photo.pairs.remove(len(photo.pairs) - 1)
-    msg = draw.live_solve(scene, photo)
+    msg = tool.live_solve(scene, photo)
     assert "4" in msg and not photo.solved
 
 
@@ -331,24 +331,24 @@ def test_disabled_pair_is_drawn_off_not_as_an_outlier(mods):
 
 def test_tool_history_snapshot_restores_lines_pairs_and_points(mods, sample_photo):
     """The line tool's own undo history (used in Edit Mode, where Blender's undo restores only the mesh)."""
-    draw = mods["operators.draw"]
+    tool = mods["linetool.photo"]
     headless = mods["headless"]
     photo = sample_photo
     headless.add_point_pair(photo, (100.25, 200.5), (1.0, 2.0, 3.0), source="test")
-    before = draw.snapshot(photo)
+    before = tool.snapshot(photo)
     n_lines, n_pairs, n_points = len(photo.lines_2d), len(photo.pairs), len(photo.points)
     p1 = tuple(photo.lines_2d[3].p1)
     # edits: delete a line (and its pair), move another, remove the point, change the active pair
-    draw.delete_line(photo, photo.lines_2d[0].uid)
+    tool.delete_line(photo, photo.lines_2d[0].uid)
     photo.lines_2d[3].p1 = (5.0, 6.0)
     photo.points.remove(0)
     photo.active_pair_index = 7
-    after = draw.snapshot(photo)
+    after = tool.snapshot(photo)
     assert after != before
-    draw.restore(photo, before)
-    assert draw.snapshot(photo) == before
+    tool.restore(photo, before)
+    assert tool.snapshot(photo) == before
     assert (len(photo.lines_2d), len(photo.pairs), len(photo.points)) == (n_lines, n_pairs, n_points)
     assert tuple(photo.lines_2d[3].p1) == p1
     assert photo.points[0].source == "test" and tuple(photo.points[0].p3d) == (1.0, 2.0, 3.0)
-    draw.restore(photo, after)  # redo
-    assert draw.snapshot(photo) == after
+    tool.restore(photo, after)  # redo
+    assert tool.snapshot(photo) == after
