@@ -94,6 +94,10 @@ class LinePoseDetection(bpy.types.PropertyGroup):
     p2: FloatVectorProperty(name="End", size=2, description="End point in photo pixels (top-left origin, y down)")
     strength: FloatProperty(name="Strength", description="Contrast times length of the edge")
     contrast: FloatProperty(name="Contrast", description="Mean intensity step across the edge (0..1, linear)")
+    # on a photo with lens distortion: points along the (curved) edge, p1 first, p2 last, that a 2D line made
+    # from it takes as its samples; empty on a pinhole photo (the edge is the straight p1-p2)
+    samples: CollectionProperty(type=LinePoseSample, name="Samples",
+                                description="Points of the photo edge along the detection, p1 first, p2 last")
 
 
 class LinePoseSuggestion(bpy.types.PropertyGroup):

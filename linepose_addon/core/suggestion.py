@@ -7,6 +7,12 @@ or a camera object placed by hand (``photo.camera``; it is first aligned to the 
 sources of the photo's 3D lines), or of the selected ones; what hides them: every mesh the render sees (depth
 test). The suggestions go to ``photo.suggestions``; accepting one adds its 2D line, its 3D line (the piece of
 the model edge under the segment) and their pair. Rejected suggestions are remembered and not suggested again.
+
+On a photo with lens distortion (``lens_intrinsics``) the matching runs in its undistorted pixels
+(``detect/lens.py``): detections and the user's 2D lines undistorted, model edges projected pinhole with the
+same intrinsics; the solves measure the detections' samples (photo px) through the lens, and every pair made
+from a detection carries those samples. Stored detections are used when they were made for the photo's kind
+of lens (samples on a distorted photo, none on a pinhole one), else the lines are detected again.
 """
 
 from __future__ import annotations
@@ -17,15 +23,19 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
+from ...solver import Intrinsics
+from ...solver.distortion import undistort
 from ..camera import blender_matrix_world_to_pose
 from ..detect import align as _align
 from ..detect import grow as _grow
+from ..detect.lens import LensLines, pinhole, pinhole_detections, pinhole_lines
 from ..detect.lines3d import CandidateOptions, MeshEdges, candidate_lines
+from ..detect.segments import Detections
 from ..detect.visibility import depth_map, visible_pieces
-from ..properties import LinePoseError, new_uid, photo_intrinsics
+from ..properties import LinePoseError, lens_intrinsics, new_uid
 from ..texture.views import scene_triangles
-from .detection import detect_lines, store_detections, stored_detections
-from .pairs import enabled_pairs, pair_lines
+from .detection import detect_lines, sample_lists, store_detections, stored_detections
+from .pairs import enabled_line_samples, enabled_pairs, pair_lines, set_line_samples
 from .solving import solve_photo
 
 
@@ -135,9 +145,12 @@ def load_model(scene, photo, objects=None) -> Model:
     return Model(L3, names, scene_triangles(depsgraph))
 
 
-def start_pose(photo, D, model: Model, K, *, from_camera: bool = False) -> Start:
-    """The pose a round starts from (see the module docstring). LinePoseError without a camera."""
+def start_pose(photo, D, model: Model, K, *, from_camera: bool = False, lens: Intrinsics | None = None) -> Start:
+    """The pose a round starts from (see the module docstring). LinePoseError without a camera. ``D``, ``K``:
+    pinhole (on a distorted photo, ``lens`` is its lens and the user's 2D lines are undistorted with it)."""
     _, F2, F3 = enabled_pairs(photo)
+    if lens is not None:
+        F2 = pinhole_lines(lens, F2)
     if photo.solved and not from_camera:
         R = np.array(photo.rotation, dtype=float).reshape(3, 3)
         t = np.array(photo.translation, dtype=float)
@@ -160,11 +173,12 @@ def start_pose(photo, D, model: Model, K, *, from_camera: bool = False) -> Start
                  aligned=True, seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
 
 
-def _known(photo, p1, p2, tol_px: float = 2.0) -> bool:
-    """Whether a 2D line of the photo, or a rejected suggestion, already covers the segment p1-p2."""
-    seg = np.array([p1, p2], dtype=float)
+def _known(photo, p1, p2, tol_px: float = 2.0, lens: Intrinsics | None = None) -> bool:
+    """Whether a 2D line of the photo, or a rejected suggestion, already covers the segment p1-p2 (photo px;
+    compared in the undistorted pixels of ``lens``, where both are straight)."""
+    seg = _straight(lens, np.array([p1, p2], dtype=float))
     for item in list(photo.lines_2d) + list(photo.rejected):
-        a, b = np.array(item.p1, dtype=float), np.array(item.p2, dtype=float)
+        a, b = _straight(lens, np.array([item.p1, item.p2], dtype=float))
         d = b - a
         ln = float(np.hypot(*d))
         if ln < 1e-9:
@@ -179,12 +193,21 @@ def _known(photo, p1, p2, tol_px: float = 2.0) -> bool:
     return False
 
 
-def _detections(photo):
-    """(detections, fresh): the stored ones, or (fresh = True) new ones not stored yet (the caller stores them
-    once it succeeds, so a failed call changes nothing)."""
-    if not len(photo.detections):
-        return detect_lines(photo, store=False), True
-    return stored_detections(photo), False
+def _straight(lens: Intrinsics | None, uv: np.ndarray) -> np.ndarray:
+    """Photo pixels (..., 2) undistorted by ``lens`` (as given without one, or where it has no pinhole point)."""
+    if lens is None:
+        return uv
+    out = undistort(lens, uv)
+    return np.where(np.isfinite(out), out, uv)
+
+
+def _detections(photo, curved: bool) -> tuple[Detections, bool]:
+    """(detections, fresh): the stored ones when they fit the lens (``curved``: the photo has distortion, and
+    they have samples), or (fresh = True) new ones not stored yet (the caller stores them once it succeeds, so
+    a failed call changes nothing)."""
+    if len(photo.detections) and (len(photo.detections[0].samples) > 0) == curved:
+        return stored_detections(photo), False
+    return detect_lines(photo, store=False), True
 
 
 def _check_camera(photo, from_camera: bool) -> None:
@@ -193,15 +216,43 @@ def _check_camera(photo, from_camera: bool) -> None:
         raise LinePoseError("No camera: solve the photo from a few pairs, or give it a camera placed by hand")
 
 
-def _prepare(scene, photo, objects, from_camera: bool):
-    """(K, model, detections, fresh, start) of a suggestion run; LinePoseError before anything is changed."""
+@dataclass
+class _Run:
+    """A suggestion run's inputs: the intrinsics matched with (``K``, pinhole) and the photo's lens (``lens``:
+    with its distortion, None on a pinhole photo), the model, the detections in photo px (``D``) and in the
+    pinhole pixels (``Dp``), each detection's samples (photo px), whether they were detected now (``fresh``),
+    and the start."""
+
+    K: Intrinsics
+    lens: Intrinsics | None
+    model: Model
+    D: Detections
+    Dp: Detections
+    samples: list
+    fresh: bool
+    start: Start
+
+    def lens_lines(self, photo) -> LensLines | None:
+        """What the grow's solves measure through the lens (None on a pinhole photo)."""
+        if self.lens is None:
+            return None
+        return LensLines(self.lens, self.samples, enabled_line_samples(photo)[1])
+
+
+def _prepare(scene, photo, objects, from_camera: bool) -> _Run:
+    """The inputs of a suggestion run (:class:`_Run`); LinePoseError before anything is changed."""
     if photo is None:
         raise LinePoseError("No photo: add a photo first")
     _check_camera(photo, from_camera)
-    K = photo_intrinsics(photo)
+    KL = lens_intrinsics(photo)
+    lens = KL if KL.has_distortion else None
+    K = pinhole(KL)
     model = load_model(scene, photo, objects)
-    D, fresh = _detections(photo)
-    return K, model, D, fresh, start_pose(photo, D, model, K, from_camera=from_camera)
+    D, fresh = _detections(photo, lens is not None)
+    Dp = pinhole_detections(D, KL)
+    samples = sample_lists(D, stored=not fresh) if lens is not None else []
+    st = start_pose(photo, Dp, model, K, from_camera=from_camera, lens=lens)
+    return _Run(K, lens, model, D, Dp, samples, fresh, st)
 
 
 def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | None = None,
@@ -211,18 +262,19 @@ def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | No
 
     LinePoseError (nothing changed) without a camera, without a model, or when no model edge is in view.
     """
-    K, model, D, fresh, st = _prepare(scene, photo, objects, from_camera)
-    rd = _grow.suggest(D, model.lines, model.triangles, K, st.R, st.t, st.cov, options)
+    run = _prepare(scene, photo, objects, from_camera)
+    model, D, Dp, st = run.model, run.D, run.Dp, run.start
+    rd = _grow.suggest(Dp, model.lines, model.triangles, run.K, st.R, st.t, st.cov, options)
     if not len(rd.visible):
         raise LinePoseError("No model edge is in view of the camera")
     M = rd.matches
-    W = _grow.lines_under(model.lines[M.line], D.p1[M.segment], D.p2[M.segment], st.R, st.t, K)
-    if fresh:
+    W = _grow.lines_under(model.lines[M.line], Dp.p1[M.segment], Dp.p2[M.segment], st.R, st.t, run.K)
+    if run.fresh:
         store_detections(photo, D)
     photo.suggestions.clear()
     for k in range(len(M)):
         s = int(M.segment[k])
-        if _known(photo, D.p1[s], D.p2[s]):
+        if _known(photo, D.p1[s], D.p2[s], lens=run.lens):
             continue
         item = photo.suggestions.add()
         item.p1, item.p2 = D.p1[s].tolist(), D.p2[s].tolist()
@@ -233,10 +285,13 @@ def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | No
     return list(range(len(photo.suggestions)))
 
 
-def _add_pair(photo, p1, p2, w1, w2, source) -> int:
+def _add_pair(photo, p1, p2, w1, w2, source, samples=None) -> int:
+    """A new 2D line (with ``samples`` (M, 2) photo px along it, if given), 3D line and their pair."""
     line = photo.lines_2d.add()
     line.uid = new_uid(photo.lines_2d)
     line.p1, line.p2 = list(p1), list(p2)
+    if samples is not None:
+        set_line_samples(line, samples)
     l3 = photo.lines_3d.add()
     l3.uid = new_uid(photo.lines_3d)
     l3.p1, l3.p2, l3.source = list(w1), list(w2), source
@@ -254,11 +309,22 @@ def accept_suggestions(photo, indices=None) -> list[int]:
     out = []
     for i in idx:
         s = photo.suggestions[i]
-        out.append(_add_pair(photo, s.p1, s.p2, s.w1, s.w2, s.source))
+        out.append(_add_pair(photo, s.p1, s.p2, s.w1, s.w2, s.source, _suggestion_samples(photo, s)))
     for i in reversed(idx):
         photo.suggestions.remove(i)
     photo.active_suggestion_index = min(photo.active_suggestion_index, max(len(photo.suggestions) - 1, 0))
     return out
+
+
+def _suggestion_samples(photo, s):
+    """The samples of the detection a suggestion was made from (None when it has none, or when the photo's
+    detections changed since and that detection is no longer the suggestion's segment)."""
+    if not 0 <= s.detection < len(photo.detections):
+        return None
+    det = photo.detections[s.detection]
+    if len(det.samples) < 3 or tuple(det.p1) != tuple(s.p1) or tuple(det.p2) != tuple(s.p2):
+        return None
+    return [tuple(q.co) for q in det.samples]
 
 
 def reject_suggestion(photo, index: int) -> None:
@@ -292,22 +358,25 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
     """Suggest, accept and solve in rounds (robust solves drop wrong matches) until nothing new is found or
     ``rounds`` ran, then add the final solve's inlier matches as pairs and solve the photo with every enabled
     pair. LinePoseError / SolverError (nothing changed) as :func:`suggest_pairs` and ``solve_photo``."""
-    K, model, D, fresh, st = _prepare(scene, photo, objects, from_camera)
+    run = _prepare(scene, photo, objects, from_camera)
+    model, D, Dp, st = run.model, run.D, run.Dp, run.start
     opts = options or _grow.GrowOptions(rounds=rounds)
     if opts.rounds != rounds:
         opts = _grow.GrowOptions(**{**opts.__dict__, "rounds": rounds})
-    G = _grow.grow(D, model.lines, model.triangles, K, st.R, st.t, lines_2d_fixed=st.fixed_2d,
-                   lines_3d_fixed=st.fixed_3d, cov=st.cov, opts=opts)
+    G = _grow.grow(Dp, model.lines, model.triangles, run.K, st.R, st.t, lines_2d_fixed=st.fixed_2d,
+                   lines_3d_fixed=st.fixed_3d, cov=st.cov, opts=opts, lens=run.lens_lines(photo))
     if not len(G.line):
         raise LinePoseError("No detected segment matches a model edge: check the camera and the photo")
-    W = _grow.lines_under(model.lines[G.line], D.p1[G.segment], D.p2[G.segment], G.rotation, G.translation, K)
+    W = _grow.lines_under(model.lines[G.line], Dp.p1[G.segment], Dp.p2[G.segment], G.rotation, G.translation,
+                          run.K)
     counts = (len(photo.lines_2d), len(photo.lines_3d), len(photo.pairs))
     added = 0
     for k in range(len(G.line)):
         s = int(G.segment[k])
-        if _known(photo, D.p1[s], D.p2[s]):
+        if _known(photo, D.p1[s], D.p2[s], lens=run.lens):
             continue
-        _add_pair(photo, D.p1[s], D.p2[s], W[k, 0], W[k, 1], model.names[int(G.line[k])])
+        _add_pair(photo, D.p1[s], D.p2[s], W[k, 0], W[k, 1], model.names[int(G.line[k])],
+                  run.samples[s] if run.lens is not None else None)
         added += 1
     try:
         res = solve_photo(scene, photo, use_last_pose=False)
@@ -316,7 +385,7 @@ def auto_pairs(scene, photo, *, rounds: int = 3, objects=None, options: _grow.Gr
             while len(coll) > n:
                 coll.remove(len(coll) - 1)
         raise
-    if fresh:
+    if run.fresh:
         store_detections(photo, D)
     photo.suggestions.clear()
     secs, cpu = list(G.seconds), list(G.cpu_seconds)

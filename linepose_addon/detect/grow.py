@@ -7,6 +7,10 @@ pairs the pose was solved from, or a prior for a camera placed by hand), and the
 (:mod:`.matching`). The loop (:func:`grow`): solve with the given pairs and the round's matches (RANSAC keeps a
 wrong match from spoiling the pose; the matches it rejects are dropped), then match again from the new pose,
 whose tighter covariance narrows the gates, until a round adds nothing or ``rounds`` is reached.
+
+On a photo with a known lens, the detections and intrinsics given are the pinhole ones (:mod:`.lens`) and
+``lens`` (:class:`.lens.LensLines`) holds what the solves measure instead: the samples in photo pixels and the
+intrinsics with their distortion.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...solver import Intrinsics, SolverError, solve_pose
+from .lens import LensLines
 from .matching import Matches, MatchOptions, match_lines
 from .segments import Detections
 from .visibility import VisibleLines, depth_map, visible_pieces
@@ -185,10 +190,13 @@ class GrowResult:
     cpu_seconds: list = field(default_factory=list)
 
 
-def _solve(L2, L3, K, R, t, opts: GrowOptions):
+def _solve(L2, L3, K, R, t, opts: GrowOptions, lens: LensLines | None = None, segments=None):
     """Robust solve from (R, t) at ``threshold_px``, then again at a threshold fitted to the inliers' own spread
     (2.5 robust σ, at least ``min_threshold_px``): detected edges are accurate, so a match a pixel or two off
-    the rest (e.g. a texture edge beside the model edge) stands out once the pose is good."""
+    the rest (e.g. a texture edge beside the model edge) stands out once the pose is good. With ``lens``, the 2D
+    lines are the fixed pairs' and the detections ``segments``' samples, measured through the lens."""
+    if lens is not None:
+        L2, K = lens.lines_2d(segments), lens.K
     res = solve_pose(L2, L3, K, initial=(R, t), robust=True, threshold_px=opts.threshold_px)
     r = np.asarray(res.residuals_px, dtype=float)[np.asarray(res.inliers, dtype=bool)]
     if len(r) < 8:
@@ -200,12 +208,14 @@ def _solve(L2, L3, K, R, t, opts: GrowOptions):
 
 
 def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *, lines_2d_fixed=None,
-         lines_3d_fixed=None, cov: np.ndarray | None = None, opts: GrowOptions | None = None) -> GrowResult:
+         lines_3d_fixed=None, cov: np.ndarray | None = None, opts: GrowOptions | None = None,
+         lens: LensLines | None = None) -> GrowResult:
     """Rounds of :func:`suggest` and robust solves from the pose (R, t) (see the module docstring).
 
     lines_2d_fixed (N, 2, 2) / lines_3d_fixed (N, 2, 3): the user's own pairs, kept in every solve. ``cov``:
     the starting pose's covariance (default: from the fixed pairs; give :func:`prior_covariance` for a camera
-    placed by hand).
+    placed by hand). ``lens``: solve through the photo's lens (``D``, ``K`` and the fixed 2D lines are then
+    the pinhole ones, see the module docstring).
     """
     opts = opts or GrowOptions()
     F2 = np.zeros((0, 2, 2)) if lines_2d_fixed is None else np.asarray(lines_2d_fixed, dtype=float).reshape(-1, 2, 2)
@@ -224,7 +234,7 @@ def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *,
         L2 = np.concatenate([F2, np.stack([D.p1[M.segment], D.p2[M.segment]], axis=1)])
         L3all = np.concatenate([F3, lines_under(L3[M.line], D.p1[M.segment], D.p2[M.segment], R, t, K)])
         try:
-            res = _solve(L2, L3all, K, R, t, opts)
+            res = _solve(L2, L3all, K, R, t, opts, lens, M.segment)
         except SolverError:
             rounds.append(rd)
             secs.append(time.perf_counter() - t0)

@@ -17,6 +17,14 @@ Method (every step vectorised over all points / segments at once):
    magnitudes of their points: contrast times length).
 
 A segment keeps its edge points (``points``, ordered along it): the samples a 2D line takes from a detection.
+
+A photo with a known lens (``lens``: an ``Intrinsics`` with distortion) is grouped in UNDISTORTED (pinhole)
+pixels: the edge points are linked where they were found (a link spans 2 px, where the lens does not bend an
+edge measurably), then undistorted (``solver.distortion.undistort``), and steps 3–5 run on the undistorted
+points, so an edge that is straight in the world but curved by the lens comes out as one segment. Its record
+stays in photo (distorted) pixels: the ends are the fitted line's ends distorted back, ``points`` are the edge
+points as found, ``length`` the distance between the distorted ends; ``rms_px`` is measured in undistorted
+pixels. :func:`detection_samples` gives the points a 2D line made from it carries for the solver.
 """
 
 from __future__ import annotations
@@ -25,10 +33,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...solver import Intrinsics
+from ...solver.distortion import distort, undistort
 from .components import components
 from .edges import EdgePoints, band_regions, edge_points, gray_or_colour
 
-__all__ = ("DetectOptions", "Detections", "detect_segments", "detect_steps", "group_edge_points", "line_samples")
+__all__ = ("DetectOptions", "Detections", "detect_segments", "detect_steps", "detection_samples",
+           "group_edge_points", "line_samples")
 
 
 @dataclass(frozen=True)
@@ -58,6 +69,7 @@ class Detections:
     points (P, 2): the edge points of all segments, segment after segment, ordered from p1 to p2.
     offsets (N + 1,): segment i owns ``points[offsets[i]:offsets[i + 1]]``.
     shape: (H, W) of the image.
+    lens: the intrinsics whose undistorted pixels the segments are straight in (None: straight as found).
     """
 
     p1: np.ndarray
@@ -70,6 +82,7 @@ class Detections:
     offsets: np.ndarray
     shape: tuple = (0, 0)
     seconds: float = field(default=0.0, compare=False)
+    lens: Intrinsics | None = None
 
     def __len__(self) -> int:
         return len(self.p1)
@@ -91,7 +104,8 @@ class Detections:
         gather = np.repeat(starts - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + np.arange(counts.sum())
         return Detections(self.p1[idx], self.p2[idx], self.strength[idx], self.contrast[idx], self.length[idx],
                           self.rms_px[idx], self.points[gather.astype(np.int64)],
-                          np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), self.shape, self.seconds)
+                          np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), self.shape, self.seconds,
+                          self.lens)
 
 
 def _empty(shape) -> Detections:
@@ -320,7 +334,10 @@ def _merge(P: _Pieces, opts: DetectOptions) -> np.ndarray:
 
 # --- 5. the record ----------------------------------------------------------------------------------------
 
-def _record(ep: EdgePoints, labels: np.ndarray, opts: DetectOptions) -> Detections:
+def _record(ep: EdgePoints, labels: np.ndarray, opts: DetectOptions, lens: Intrinsics | None = None,
+            photo_xy: np.ndarray | None = None) -> Detections:
+    """The segments of the labelled points (fitted in ``ep.xy``); with a ``lens``, ``ep.xy`` are undistorted and
+    ``photo_xy`` the same points as found: the record is put back into photo pixels (module docstring)."""
     keep = labels >= 0
     xy, w, lab = ep.xy[keep], ep.strength[keep], labels[keep]
     if not len(lab):
@@ -338,6 +355,11 @@ def _record(ep: EdgePoints, labels: np.ndarray, opts: DetectOptions) -> Detectio
     np.minimum.at(t0, lab, t)
     np.maximum.at(t1, lab, t)
     length = t1 - t0
+    e1, e2 = c + t0[:, None] * d, c + t1[:, None] * d
+    if lens is not None:
+        e1, e2 = distort(lens, e1), distort(lens, e2)
+        length = np.hypot(*(e2 - e1).T)
+        xy = photo_xy[keep]
     cnt = np.bincount(lab, minlength=n)
     strength = np.bincount(lab, weights=w, minlength=n)
     good = (length >= opts.min_length_px) & (cnt >= 0.5 * length)
@@ -352,18 +374,36 @@ def _record(ep: EdgePoints, labels: np.ndarray, opts: DetectOptions) -> Detectio
     counts = np.bincount(pl[use], minlength=len(sel))
     peak = np.sqrt(2.0 * np.pi) * opts.sigma          # gradient peak -> step height
     return Detections(
-        p1=c[sel] + t0[sel, None] * d[sel], p2=c[sel] + t1[sel, None] * d[sel], strength=strength[sel],
+        p1=e1[sel], p2=e2[sel], strength=strength[sel],
         contrast=strength[sel] / np.maximum(cnt[sel], 1) * peak, length=length[sel],
         rms_px=np.sqrt(msd[sel]), points=pts, offsets=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-        shape=tuple(ep.shape))
+        shape=tuple(ep.shape), lens=lens)
 
 
-def group_edge_points(ep: EdgePoints, opts: DetectOptions | None = None) -> Detections:
-    """Straight segments of edge points ``ep`` (steps 2–5 of the module docstring)."""
+def _undistorted(ep: EdgePoints, lens: Intrinsics) -> tuple[EdgePoints, EdgePoints]:
+    """(the points as found, the same points undistorted), leaving out the few that have no pinhole point (beyond
+    the radius where the lens folds, in the extreme corners of a strongly distorted photo)."""
+    xy = undistort(lens, ep.xy)
+    ok = np.isfinite(xy).all(axis=1)
+    if not ok.all():
+        ep, xy = ep.take(ok), xy[ok]
+    return ep, EdgePoints(xy, ep.normal, ep.strength, ep.pixel, ep.shape)
+
+
+def group_edge_points(ep: EdgePoints, opts: DetectOptions | None = None, lens: Intrinsics | None = None
+                      ) -> Detections:
+    """Straight segments of edge points ``ep`` (steps 2–5 of the module docstring); ``lens``: the photo's
+    intrinsics when its lens distortion is known (straight in undistorted pixels; None or no distortion: as
+    found)."""
     opts = opts or DetectOptions()
+    found = None
+    if lens is not None and lens.has_distortion:
+        found, ep = _undistorted(ep, lens)
+    else:
+        lens = None
     if len(ep) < 2:
         return _empty(ep.shape)
-    a, b = _links(ep, opts)
+    a, b = _links(ep if found is None else found, opts)
     labels = _split(ep, components(len(ep), a, b), opts)
     # chains too short to matter are left out of the merge
     n = int(labels.max()) + 1
@@ -378,10 +418,11 @@ def group_edge_points(ep: EdgePoints, opts: DetectOptions | None = None) -> Dete
         P = _Pieces(P.mom[keep_lab], P.c[keep_lab], P.d[keep_lab], P.t0[keep_lab], P.t1[keep_lab])
         groups = _merge(P, opts)
         labels = np.where(labels >= 0, groups[np.maximum(labels, 0)], -1)
-    return _record(ep, labels, opts)
+    return _record(ep, labels, opts, lens, None if found is None else found.xy)
 
 
-def detect_steps(image, opts: DetectOptions | None = None, *, region=None, band_pixels: int = 1_000_000):
+def detect_steps(image, opts: DetectOptions | None = None, *, region=None, band_pixels: int = 1_000_000,
+                 lens: Intrinsics | None = None):
     """:func:`detect_segments` in steps: a generator that yields the fraction done (0..1) before each band of
     about ``band_pixels`` pixels is searched for edge points and before they are grouped, and returns the
     Detections (the same as in one step: each band's filters see a margin beyond it)."""
@@ -396,15 +437,17 @@ def detect_steps(image, opts: DetectOptions | None = None, *, region=None, band_
         yield 0.9 * i / len(bands)
         parts.append(edge_points(img, sigma=opts.sigma, min_contrast=opts.min_contrast, region=band))
     yield 0.9
-    det = group_edge_points(EdgePoints.concat(parts, img.shape[:2]), opts)
+    det = group_edge_points(EdgePoints.concat(parts, img.shape[:2]), opts, lens)
     return Detections(det.p1, det.p2, det.strength, det.contrast, det.length, det.rms_px, det.points, det.offsets,
-                      det.shape, time.perf_counter() - t0)
+                      det.shape, time.perf_counter() - t0, det.lens)
 
 
-def detect_segments(image, opts: DetectOptions | None = None, *, region=None) -> Detections:
+def detect_segments(image, opts: DetectOptions | None = None, *, region=None, lens: Intrinsics | None = None
+                    ) -> Detections:
     """Straight edge segments of ``image`` ((H, W) or (H, W, C), row 0 = top), strongest first; ``region``
-    (x0, y0, x1, y1) px limits the search to a rectangle."""
-    steps = detect_steps(image, opts, region=region)
+    (x0, y0, x1, y1) px limits the search to a rectangle; ``lens`` (Intrinsics with distortion): straight in
+    undistorted pixels, recorded in the photo's (module docstring)."""
+    steps = detect_steps(image, opts, region=region, lens=lens)
     while True:
         try:
             next(steps)
@@ -425,3 +468,11 @@ def line_samples(points: np.ndarray, max_samples: int = 16, spacing_px: float = 
     bins = np.minimum((np.arange(len(pts)) * k) // len(pts), k - 1)
     cnt = np.bincount(bins, minlength=k)
     return np.stack([np.bincount(bins, weights=pts[:, i], minlength=k) / cnt for i in (0, 1)], axis=1)
+
+
+def detection_samples(D: Detections, i: int, max_samples: int = 16, spacing_px: float = 12.0) -> np.ndarray:
+    """The points (K, 2) photo px a 2D line made from segment ``i`` carries: its two ends, and between them the
+    means of runs of its edge points (:func:`line_samples`; at most ``max_samples`` in all). Along a curved
+    (distorted) edge they follow the curve."""
+    inner = line_samples(D.samples(i), max_samples - 2, spacing_px)
+    return np.concatenate([D.p1[i][None], inner, D.p2[i][None]])

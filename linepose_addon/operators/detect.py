@@ -269,12 +269,12 @@ class LINEPOSE_OT_detection_to_line(bpy.types.Operator):
     def execute(self, context):
         photo = headless.active_photo(context)
         try:
-            p1, p2 = headless.line_from_detection(photo, self.index)
+            headless.line_from_detection(photo, self.index)
         except LinePoseError as exc:
             return report_error(self, exc)
         line = photo.lines_2d.add()
         line.uid = new_uid(photo.lines_2d)
-        line.p1, line.p2 = p1, p2
+        headless.line_from_detection(photo, self.index, line=line)
         photo.active_line_2d_index = len(photo.lines_2d) - 1
         _redraw(context)
         return {'FINISHED'}

@@ -334,9 +334,9 @@ def _line_from_detection(tool, photo, size, region, at) -> bool:
     k = headless.detection_at(photo, region_to_image(region, size, *at), _photo_px(region, size, hit.LINE_HIT_PX))
     if k is None:
         return False
-    p1, p2 = headless.line_from_detection(photo, k)
+    p1, _p2 = headless.line_from_detection(photo, k)
     line = new_line(photo, p1)
-    line.p2 = p2
+    headless.line_from_detection(photo, k, line=line)    # its ends, and its samples on a distorted photo
     state.say(f"line {line.uid} from detected edge {k + 1}")
     tool.changed(photo, "LinePose: line from detected edge")
     return True
@@ -347,7 +347,7 @@ def _follow_detection(tool, photo, size, region, line) -> bool:
     k = headless.detection_along(photo, tuple(line.p1), tuple(line.p2), _photo_px(region, size, 2 * hit.LINE_HIT_PX))
     if k is None:
         return False
-    line.p1, line.p2 = headless.line_from_detection(photo, k, tuple(line.p1), tuple(line.p2))
+    headless.line_from_detection(photo, k, tuple(line.p1), tuple(line.p2), line=line)
     state.say(f"line {line.uid} on detected edge {k + 1}")
     tool.changed(photo, "LinePose: draw line")
     return True

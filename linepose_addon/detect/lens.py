@@ -1,0 +1,66 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Matching on a photo with a known lens: detections seen through a pinhole camera (pure NumPy).
+
+Projection, the depth test, the gates, aligning a rough camera and the pose covariance (:mod:`.visibility`,
+:mod:`.matching`, :mod:`.align`, :mod:`.grow`) are pinhole geometry: a straight model edge projects to a
+straight image line. On a distorted photo they run in UNDISTORTED pixels: the detections' ends and points are
+undistorted (:func:`pinhole_detections`) and the model edges projected with the same intrinsics without the
+distortion (:func:`pinhole`). The solves go through the lens instead: the pairs' 2D lines are the detections'
+samples in the photo's (distorted) pixels (:class:`LensLines`), and the solver applies the distortion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...solver import Intrinsics
+from ...solver.distortion import undistort
+from .segments import Detections
+
+__all__ = ("LensLines", "pinhole", "pinhole_detections", "pinhole_lines")
+
+
+def pinhole(K: Intrinsics) -> Intrinsics:
+    """``K`` without its distortion (the same focal length and principal point)."""
+    return K.with_distortion((0.0, 0.0, 0.0)) if K.has_distortion else K
+
+
+def _undistort_finite(K: Intrinsics, uv: np.ndarray) -> np.ndarray:
+    """:func:`solver.distortion.undistort`, with the rare point that has no pinhole point kept where it is."""
+    out = undistort(K, uv)
+    bad = ~np.isfinite(out)
+    out[bad] = np.asarray(uv, dtype=float)[bad]
+    return out
+
+
+def pinhole_detections(D: Detections, K: Intrinsics) -> Detections:
+    """``D`` (photo pixels) in the undistorted pixels of ``K``: ends and points undistorted, lengths measured
+    there; strength, contrast and the order stay. ``D`` itself when K has no distortion."""
+    if not K.has_distortion:
+        return D
+    p1, p2 = _undistort_finite(K, D.p1), _undistort_finite(K, D.p2)
+    pts = _undistort_finite(K, D.points) if len(D.points) else D.points
+    return Detections(p1, p2, D.strength, D.contrast, np.hypot(*(p2 - p1).T), D.rms_px, pts, D.offsets, D.shape,
+                      D.seconds)
+
+
+def pinhole_lines(K: Intrinsics, lines_2d) -> np.ndarray:
+    """(N, 2, 2) the 2D lines' ends (N, 2, 2) photo px in undistorted pixels of ``K``."""
+    L = np.asarray(lines_2d, dtype=float).reshape(-1, 2, 2)
+    return _undistort_finite(K, L) if K.has_distortion and len(L) else L
+
+
+@dataclass(frozen=True)
+class LensLines:
+    """What a solve through the lens measures: the photo's intrinsics with their distortion, the samples (M_i, 2)
+    photo px of every detection, and those of the fixed pairs' 2D lines (in their order)."""
+
+    K: Intrinsics
+    samples: list
+    fixed: list = field(default_factory=list)
+
+    def lines_2d(self, segments) -> list:
+        """The 2D lines of a solve: the fixed pairs' samples, then those of the detections ``segments``."""
+        return list(self.fixed) + [self.samples[int(s)] for s in segments]
