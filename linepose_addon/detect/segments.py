@@ -29,7 +29,7 @@ pixels. :func:`detection_samples` gives the points a 2D line made from it carrie
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -174,8 +174,9 @@ def _group_bounds(sorted_labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return start, sorted_labels[start]
 
 
-def _split_round(xy: np.ndarray, labels: np.ndarray, w: np.ndarray, straight_px: float) -> tuple[np.ndarray, bool]:
-    """One Douglas–Peucker round over every chain that strays more than ``straight_px`` from its TLS line."""
+def _straightness(xy: np.ndarray, labels: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(position t (M,) of each point along its chain's TLS line, largest distance (n,) of a chain's points
+    from that line)."""
     n = int(labels.max()) + 1
     c, d, _ = _fit(_moments(labels, xy, w, n))
     lab = np.maximum(labels, 0)
@@ -185,6 +186,14 @@ def _split_round(xy: np.ndarray, labels: np.ndarray, w: np.ndarray, straight_px:
     r[labels < 0] = 0.0
     worst = np.zeros(n)
     np.maximum.at(worst, lab, r)
+    return t, worst
+
+
+def _split_round(xy: np.ndarray, labels: np.ndarray, w: np.ndarray, straight_px: float) -> tuple[np.ndarray, bool]:
+    """One Douglas–Peucker round over every chain that strays more than ``straight_px`` from its TLS line."""
+    n = int(labels.max()) + 1
+    t, worst = _straightness(xy, labels, w)
+    lab = np.maximum(labels, 0)
     bad = worst > straight_px
     pts = np.nonzero((labels >= 0) & bad[lab])[0]
     if not len(pts):
@@ -218,6 +227,27 @@ def _split(ep: EdgePoints, labels: np.ndarray, opts: DetectOptions) -> np.ndarra
             break
         _, labels = np.unique(labels, return_inverse=True)
     return labels
+
+
+def _unbend(ep: EdgePoints, linked: EdgePoints, labels: np.ndarray, opts: DetectOptions) -> np.ndarray:
+    """The chains still bent after splitting (two edges crossing at a shallow angle, linked where they cross,
+    form an X whose every stretch along its line holds both arms) linked again with a third of the link angle
+    and split again; what is still bent then is left out (one label per point: too short to be kept)."""
+    _, worst = _straightness(ep.xy, labels, ep.strength)
+    bent = worst > opts.straight_px
+    if not bent.any():
+        return labels
+    idx = np.nonzero(bent[labels])[0]
+    strict = replace(opts, link_angle_deg=opts.link_angle_deg / 3.0)
+    a, b = _links(linked.take(idx), strict)
+    new = labels.copy()
+    new[idx] = int(labels.max()) + 1 + components(len(idx), a, b)
+    _, new = np.unique(new, return_inverse=True)
+    new = _split(ep, new, opts)
+    _, worst = _straightness(ep.xy, new, ep.strength)
+    still = np.nonzero(worst[new] > opts.straight_px)[0]
+    new[still] = int(new.max()) + 1 + np.arange(len(still))
+    return np.unique(new, return_inverse=True)[1]
 
 
 # --- 4. merging -------------------------------------------------------------------------------------------
@@ -403,8 +433,9 @@ def group_edge_points(ep: EdgePoints, opts: DetectOptions | None = None, lens: I
         lens = None
     if len(ep) < 2:
         return _empty(ep.shape)
-    a, b = _links(ep if found is None else found, opts)
-    labels = _split(ep, components(len(ep), a, b), opts)
+    linked = ep if found is None else found
+    a, b = _links(linked, opts)
+    labels = _unbend(ep, linked, _split(ep, components(len(ep), a, b), opts), opts)
     # chains too short to matter are left out of the merge
     n = int(labels.max()) + 1
     P = _pieces(ep.xy, labels, ep.strength, n)

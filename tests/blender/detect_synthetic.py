@@ -137,3 +137,57 @@ def _visible_pieces(a, b, later, w, h, n=400, margin=3.0):
                 pieces.append((P[start], P[i - 1]))
             start = None
     return pieces
+
+
+def bilinear(img: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Values of ``img`` (H, W, C), row 0 = top, at the pixel positions ``xy`` (..., 2) (pixel centres at +0.5;
+    borders repeated): bilinear interpolation."""
+    H, W = img.shape[:2]
+    x = np.clip(xy[..., 0] - 0.5, 0.0, W - 1.0)
+    y = np.clip(xy[..., 1] - 0.5, 0.0, H - 1.0)
+    x0 = np.minimum(np.floor(x).astype(np.int64), W - 2)
+    y0 = np.minimum(np.floor(y).astype(np.int64), H - 2)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    return ((1 - fy) * ((1 - fx) * img[y0, x0] + fx * img[y0, x0 + 1])
+            + fy * ((1 - fx) * img[y0 + 1, x0] + fx * img[y0 + 1, x0 + 1]))
+
+
+def through_lens(img: np.ndarray, undistort) -> np.ndarray:
+    """The pinhole image ``img`` (H, W, C), row 0 = top, as a lens shows it: each output (distorted) pixel takes
+    the pinhole image at ``undistort(its centre)`` (a callable on pixel positions (..., 2) -> (..., 2)),
+    bilinear; where no pinhole point maps there (NaN) the border is repeated."""
+    H, W = img.shape[:2]
+    X, Y = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
+    src = undistort(np.stack([X, Y], axis=-1))
+    src = np.where(np.isfinite(src), src, np.stack([X, Y], axis=-1))
+    return bilinear(np.asarray(img, dtype=np.float64), src)
+
+
+def lines_through_lens(seed: int, w: int, h: int, undistort, n_lines: int = 5, ss: int = 3,
+                       contrast=(0.08, 0.14)):
+    """(image (h, w, 3) row 0 = top, lines [(a (2,), b (2,))] pinhole px): ``n_lines`` straight world edges
+    across the whole frame, seen through a lens. Each line adds a colour step (random sign, ``contrast`` per
+    channel) on one side of it, so every line is one long edge of constant contrast; the image is rendered
+    through the lens directly: each of the ``ss`` × ``ss`` samples of an output (distorted) pixel takes the
+    pinhole scene at ``undistort(sample)`` (a callable on pixel positions (..., 2) -> (..., 2)), box-filtered.
+    The lines' ends ``a``, ``b`` lie on the pinhole frame's border, grown by 25 %."""
+    rng = np.random.default_rng(seed)
+    ys = (np.arange(h * ss) + 0.5) / ss
+    xs = (np.arange(w * ss) + 0.5) / ss
+    X, Y = np.meshgrid(xs, ys)
+    P = undistort(np.stack([X, Y], axis=-1))
+    img = np.full(X.shape + (3,), 0.5)
+    lines = []
+    centre = np.array([w, h]) / 2.0
+    for _ in range(n_lines):
+        p = centre + rng.uniform(-0.3, 0.3, 2) * np.array([w, h])
+        th = rng.uniform(0, np.pi)
+        u = np.array([np.cos(th), np.sin(th)])
+        n = np.array([-u[1], u[0]])
+        reach = 0.625 * np.hypot(w, h)
+        lines.append((p - reach * u, p + reach * u))
+        side = ((P - p) @ n) > 0
+        step = rng.uniform(*contrast, 3) * rng.choice([-1.0, 1.0], 3)
+        img += np.where(side[..., None], step, 0.0)
+    img = img.reshape(h, ss, w, ss, 3).mean(axis=(1, 3))
+    return np.clip(img, 0.0, 1.0), lines

@@ -26,7 +26,7 @@ import pytest
 def det(linepose):
     name = linepose.__name__ + ".linepose_addon.detect."
     return {m: importlib.import_module(name + m)
-            for m in ("edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align")}
+            for m in ("edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align", "lens")}
 
 
 def _errors(D, edges, min_len=20.0):
@@ -314,5 +314,5 @@ def test_pure_modules_import_only_numpy(det):
                 assert node.module.split(".")[0] in allowed, (mod.__name__, node.module)
             elif isinstance(node, ast.ImportFrom):
                 assert node.module is None or node.module.split(".")[0] in {
-                    "edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align",
+                    "edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align", "lens",
                     "solver", "texture", "core"}, (mod.__name__, node.module)
