@@ -9,7 +9,8 @@ that carries the lens. Checked against the truth (the sample's camera, through t
 
 - Detect Lines: the long curved edges come out as single detections whose samples lie on the true curve;
 - Auto Pairs from the 4 pairs: at least 40 pairs, ≥ 97 % of them on their model edges, the camera close to the
-  truth, every pair carrying its samples; the same run with the lens ignored is clearly worse;
+  truth, every pair carrying its samples; the same run with the lens ignored is clearly worse; with the lens
+  unknown and Estimate Distortion k1, auto pairs pins k1 down;
 - a 2D line made from a detection (a click, a drag along it, Accept) carries its samples;
 - the pinhole detector's output is unchanged by the lens path (no distortion: the same record bit for bit).
 """
@@ -231,6 +232,25 @@ def test_auto_pairs_with_the_lens_ignored_is_worse(hl, sample, distorted_jpg, le
     assert dC > 0.05 or np.mean(off <= 1.5) < 0.9
 
 
+def test_estimate_distortion_with_auto_pairs(hl, sample, distorted_jpg, lens, linepose):
+    """The lens unknown (k = 0) and Estimate Distortion k1: the 4 hand pairs give a first k1, the detections
+    follow it, and auto pairs' final solve pins k1 down (the truth's k2 = 0.02 is left out of a k1 fit)."""
+    scene, photo = _photo(hl, sample, distorted_jpg, lens)
+    truth = Truth(sample, linepose, lens[0])
+    hl.set_lens(photo, (0.0,), estimate="k1")
+    first = hl.solve_photo(scene, photo).intrinsics.distortion[0]
+    out = hl.auto_pairs(scene, photo, rounds=4)
+    pairs = _pair_lines(photo)[4:]
+    off = np.array([truth.distances(_samples(linepose, l2), l3.p1, l3.p2).max() for l2, l3 in pairs])
+    k1, sk1 = out.result.intrinsics.distortion[0], out.result.std["distortion"][0]
+    dC = float(np.linalg.norm(out.result.camera_center - truth.C))
+    print(f"\nestimate k1: {first:.4f} from the 4 hand pairs; after auto_pairs ({out.added} pairs, "
+          f"{np.mean(off <= 1.5):.1%} on their model edges) k1 = {k1:.4f} ± {sk1:.4f} (truth {K1}, with k2 = {K2}), "
+          f"camera {dC * 1000:.1f} mm off")
+    assert out.added >= 40 and np.mean(off <= 1.5) >= 0.97
+    assert abs(k1 - K1) < 0.01 and dC < 0.03
+
+
 def test_lines_from_detections_carry_their_samples(hl, sample, distorted_jpg, lens, linepose):
     scene, photo = _photo(hl, sample, distorted_jpg, lens)
     hl.solve_photo(scene, photo)
@@ -251,7 +271,7 @@ def test_lines_from_detections_carry_their_samples(hl, sample, distorted_jpg, le
     part = photo.lines_2d.add()
     hl.line_from_detection(photo, k, tuple(a), tuple(b), line=part)
     P = _samples(linepose, part)
-    assert np.allclose(P[0], a, atol=0.3) and np.allclose(P[-1], b, atol=0.3) and len(P) == len(S) - 4 + 2
+    assert np.allclose(P[0], a, atol=0.3) and np.allclose(P[-1], b, atol=0.3) and len(P) == len(S) - 4
     # Accept: a suggestion becomes a pair whose 2D line carries its detection's samples
     n = len(hl.suggest_pairs(scene, photo))
     assert n > 10
@@ -271,8 +291,9 @@ def _curve_distance(curve: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 def _longest_on(R, samples, curve) -> tuple[float, np.ndarray | None]:
     """(length, samples) of the longest detection of ``R`` whose samples all lie within 1.5 px of ``curve``."""
-    on = [(float(R.length[i]), samples(i)) for i in range(len(R))
-          if R.length[i] >= 20 and _curve_distance(curve, samples(i)).max() <= 1.5]
+    ends = _curve_distance(curve, np.concatenate([R.p1, R.p2])).reshape(2, -1).max(axis=0)
+    near = np.nonzero((ends <= 1.5) & (R.length >= 20))[0]
+    on = [(float(R.length[i]), samples(i)) for i in near if _curve_distance(curve, samples(i)).max() <= 1.5]
     return max(on, key=lambda x: x[0]) if on else (0.0, None)
 
 
