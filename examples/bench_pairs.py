@@ -14,7 +14,13 @@ For each sample photo (examples/sample/photo.jpg, photo2.jpg), through the add-o
   pose's uncertainty, no ambiguity test, one segment per edge), then one robust solve (a baseline);
 - **auto 4**: ``headless.auto_pairs`` from the 4 hand pairs;
 - **rough**: ``headless.auto_pairs`` from a camera object placed 5° (random axis) and 10 % of the distance to the
-  building (random direction) off the truth, no pairs at all, ``--seeds`` cameras per photo.
+  building (random direction) off the truth, no pairs at all, ``--seeds`` cameras per photo;
+- **lens 4** / **lens off**: the photo seen through a known lens (k1 = −0.15, k2 = 0.02: each pixel takes the
+  photo at its undistorted position, bilinear, then noise and a JPEG round trip; ``tests/blender/
+  detect_synthetic.py``), its 4 hand pairs mapped onto it (3 points along each, distorted), then Detect and
+  ``headless.auto_pairs``: with the lens known (in the pairs file), and with it ignored (pinhole intrinsics,
+  the hand lines the chords between the distorted ends; a baseline). A pair is correct when all its points lie
+  within 1.5 px of the true curve of its 3D line (the truth's camera through the lens).
 
 For each: accepted pairs, the share that is correct (a pair is correct when its 2D segment lies on the true
 projection of its 3D line: both ends within 1.5 px, overlapping it), rounds, seconds per round, and the camera
@@ -31,6 +37,7 @@ import importlib.util
 import json
 import os
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -43,6 +50,9 @@ _spec.loader.exec_module(addon_session)
 
 PHOTOS = ("photo", "photo2")
 TOL_PX = 1.5
+LENS = (-0.15, 0.02, 0.0)
+_syn_spec = importlib.util.spec_from_file_location(
+    "detect_synthetic", os.path.join(HERE, "..", "tests", "blender", "detect_synthetic.py"))
 
 
 def pick_hand_pairs(L2: np.ndarray, k: int = 4) -> list[int]:
@@ -97,6 +107,22 @@ def camera_delta(R, C, ref, opk_from_rotation) -> np.ndarray:
     return np.concatenate([dC, da])
 
 
+class LensTruth:
+    """Whether a pair's 2D points all lie within TOL_PX of the true curve of its 3D line (the truth's camera
+    through the lens ``K``)."""
+
+    def __init__(self, truth: Truth, K, project_points):
+        self.truth, self.K, self.project = truth, K, project_points
+
+    def __call__(self, pts, line_3d) -> bool:
+        A, B = np.array(line_3d.p1, dtype=float), np.array(line_3d.p2, dtype=float)
+        c = self.project(self.truth.R, self.truth.t, self.K, A + np.linspace(-0.05, 1.05, 600)[:, None] * (B - A))
+        a, d = c[:-1], np.diff(c, axis=0)
+        q = np.asarray(pts, dtype=float)[:, None, :]
+        s = np.clip(np.einsum("ijk,jk->ij", q - a, d) / np.maximum(np.einsum("jk,jk->j", d, d), 1e-12), 0, 1)
+        return bool(np.hypot(*(a + s[..., None] * d - q).transpose(2, 0, 1)).min(axis=1).max() <= TOL_PX)
+
+
 class Bench:
     def __init__(self, module, seeds: int):
         name = module.__name__
@@ -106,6 +132,8 @@ class Bench:
         self.camera = importlib.import_module(name + ".linepose_addon.camera")
         solver = importlib.import_module(name + ".solver")
         self.geometry = importlib.import_module(name + ".solver.geometry")
+        self.distortion = importlib.import_module(name + ".solver.distortion")
+        self.pairs = importlib.import_module(name + ".linepose_addon.core.pairs")
         self.solve_pose, self.Intrinsics = solver.solve_pose, solver.Intrinsics
         self.truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
         self.seeds = seeds
@@ -137,9 +165,9 @@ class Bench:
         return [(tuple(l2[p.line_2d_uid].p1), tuple(l2[p.line_2d_uid].p2), tuple(l3[p.line_3d_uid].p1),
                  tuple(l3[p.line_3d_uid].p2)) for p in photo.pairs if p.enabled]
 
-    def row(self, photo_name, what, photo, res, truth, ref, n_hand, rounds="", seconds=(), cpu=()):
+    def row(self, photo_name, what, photo, res, truth, ref, n_hand, rounds="", seconds=(), cpu=(), ok=None):
         pairs = self.pairs_of(photo)[n_hand:]
-        ok = [truth.correct(*p) for p in pairs]
+        ok = [truth.correct(*p) for p in pairs] if ok is None else ok[n_hand:]
         inl = np.asarray(res.inliers, dtype=bool)[n_hand:] if res is not None else np.zeros(0, bool)
         used = [o for o, i in zip(ok, inl) if i] if len(inl) == len(ok) else ok
         d_ref = camera_delta(res.rotation, res.camera_center, ref, self.geometry.opk_from_rotation)
@@ -240,6 +268,67 @@ class Bench:
         self.row(name, f"rough {seed}", photo, out.result, truth, ref, 0, out.rounds, out.seconds,
                  out.cpu_seconds)
 
+    def distorted(self, name, tmp):
+        """Path of the photo through the lens ``LENS`` (PNG), and the lens's intrinsics."""
+        import bpy
+
+        syn = importlib.util.module_from_spec(_syn_spec)
+        _syn_spec.loader.exec_module(syn)
+        colour = importlib.import_module(self.hl.__name__.rsplit(".", 1)[0] + ".texture.colour")
+        k = self.truth["cameras"][name]["intrinsics"]
+        K = self.Intrinsics(k["width"], k["height"], k["fx"], k["fy"], k["cx"], k["cy"]).with_distortion(LENS)
+        img = bpy.data.images.load(os.path.join(SAMPLE, name + ".jpg"))
+        w, h = img.size
+        a = np.empty(w * h * 4, dtype=np.float32)
+        img.pixels.foreach_get(a)
+        lin = syn.through_lens(colour.srgb_decode(a.reshape(h, w, 4)[::-1, :, :3]),
+                               lambda uv: self.distortion.undistort(K, uv))
+        out = colour.srgb_encode(np.clip(lin, 0.0, 1.0)) + np.random.default_rng(3).normal(0.0, 0.01, lin.shape)
+        out = syn.jpeg(np.clip(out, 0.0, 1.0), quality=85)
+        path = os.path.join(tmp, name + "_lens.png")
+        im = bpy.data.images.new(name + "_lens", w, h)
+        im.pixels.foreach_set(np.concatenate([out[::-1], np.ones((h, w, 1))], axis=2).astype(np.float32).ravel())
+        im.filepath_raw, im.file_format = path, 'PNG'
+        im.save()
+        return path, K
+
+    def lens(self, name, keep, truth, ref, image, K, known: bool):
+        """auto_pairs on the distorted photo from the 4 hand pairs mapped onto it (lens known or ignored)."""
+        import bpy
+
+        d = json.load(open(os.path.join(SAMPLE, name + "_pairs.json")))
+        pairs = []
+        for i in keep:
+            a, b = np.array(d["pairs"][i]["image"], dtype=float)
+            pts = self.distortion.distort(K, a + np.linspace(0.0, 1.0, 3)[:, None] * (b - a))
+            pairs.append({"image": (pts if known else pts[[0, -1]]).tolist(), "world": d["pairs"][i]["world"]})
+        intr = dict(d["intrinsics"])
+        if known:
+            intr["distortion"] = {"model": "polynomial", "k1": LENS[0], "k2": LENS[1], "k3": LENS[2]}
+        path = os.path.join(os.path.dirname(image), name + "_lens_pairs.json")
+        json.dump({"format": "linepose-pairs/2", "image": {"width": K.width, "height": K.height,
+                                                           "path": os.path.basename(image)},
+                   "intrinsics": intr, "pairs": pairs}, open(path, "w"))
+        bpy.ops.wm.open_mainfile(filepath=os.path.join(SAMPLE, "building.blend"))
+        scene = bpy.context.scene
+        photo = self.hl.add_photo(scene, image)
+        self.hl.import_pairs(scene, photo, path)
+        for ln in photo.lines_3d:
+            ln.source = "Building"
+        self.hl.solve_photo(scene, photo)
+        t0 = time.perf_counter()
+        D = self.hl.detect_lines(photo)
+        dt = time.perf_counter() - t0
+        out = self.hl.auto_pairs(scene, photo, rounds=4)
+        curve_ok = LensTruth(truth, K, self.geometry.project_points)
+        l2 = {ln.uid: ln for ln in photo.lines_2d}
+        l3 = {ln.uid: ln for ln in photo.lines_3d}
+        ok = [curve_ok(self.pairs.line_samples(l2[p.line_2d_uid]), l3[p.line_3d_uid]) for p in photo.pairs
+              if p.enabled]
+        what = "lens 4" if known else "lens off"
+        print(f"{name}: {what}: detect_lines {len(D)} segments in {dt:.3f} s on the distorted photo", flush=True)
+        self.row(name, what, photo, out.result, truth, ref, 4, out.rounds, out.seconds, out.cpu_seconds, ok)
+
     # --- report ---------------------------------------------------------------------------------------
 
     def report(self):
@@ -250,7 +339,7 @@ class Bench:
             print(f"{r['photo']:8} {r['what']:9} {r['pairs']:5d} {100 * r['correct']:7.1f}% {str(r['rounds']):>6} "
                   f"{r['seconds']:8.3f} {r.get('cpu', 0.0):6.3f} {r['ref']:10.2f} {r['truth']:12.2f}")
         print()
-        for what in ("auto 4", "rough"):
+        for what in ("auto 4", "rough", "lens 4", "lens off"):
             rs = [r for r in self.rows if r["what"].startswith(what)]
             good = [r for r in rs if r["pairs"] >= 40 and r["correct"] >= 0.97
                     and (r["ref"] <= 1.0 or r["truth"] <= 1.0) and (what != "rough" or r["rounds"] <= 3)]
@@ -267,7 +356,8 @@ def main(argv):
     p.add_argument("--from-repo", action="store_true", help="register the add-on from this source tree")
     a = p.parse_args(argv[1:])
     addon_session.isolated_user_dirs()
-    with addon_session.AddonSession(from_repo=a.from_repo, prog="bench_pairs") as session:
+    with addon_session.AddonSession(from_repo=a.from_repo, prog="bench_pairs") as session, \
+            tempfile.TemporaryDirectory() as tmp:
         b = Bench(session.module, a.seeds)
         for name in PHOTOS:
             ref, truth = b.reference(name)
@@ -277,6 +367,9 @@ def main(argv):
             b.auto(name, keep, truth, ref)
             for seed in range(a.seeds):
                 b.rough(name, truth, ref, seed)
+            image, K = b.distorted(name, tmp)
+            for known in (True, False):
+                b.lens(name, keep, truth, ref, image, K, known)
         b.report()
     return 0
 
