@@ -195,8 +195,8 @@ def test_detections_follow_the_curved_edges(hl, sample, distorted_jpg, lens, lin
     bent = np.array(bent)
     print(f"\nlens detect: {len(D)} segments in {D.seconds:.2f} s; on {len(rms)} seen model edges the longest "
           f"detection's samples lie {np.median(rms):.3f} px RMS (median; 90th percentile {np.percentile(rms, 90):.3f})"
-          f" from the true curve; the {len(bent)} long edges the lens bends are found in pieces of {bent[:, 0].sum():.0f}"
-          f" px in all with the lens known, {bent[:, 1].sum():.0f} px with it ignored")
+          f" from the true curve; the {len(bent)} long edges the lens bends are found in pieces of "
+          f"{bent[:, 0].sum():.0f} px in all with the lens known, {bent[:, 1].sum():.0f} px with it ignored")
     assert len(rms) >= 25 and np.median(rms) <= 0.3
     assert len(bent) >= 4 and bent[:, 0].sum() >= 1.2 * bent[:, 1].sum()
 
@@ -339,8 +339,9 @@ def test_long_curved_edges_are_single_detections(linepose, lens):
           f"{np.median(known[:, 2]):.1f}); its longest detection covers >= 80 % of an edge for "
           f"{np.mean(known[:, 0] >= 0.8):.0%} of them with the lens known, {np.mean(ignored[:, 0] >= 0.8):.0%} with "
           f"it ignored, {np.mean(pinhole[:, 0] >= 0.8):.0%} on the same edges without a lens (median cover "
-          f"{np.median(known[:, 0]):.0%} / {np.median(ignored[:, 0]):.0%} / {np.median(pinhole[:, 0]):.0%}); samples' "
-          f"RMS from the true curve: median {np.nanmedian(known[:, 1]):.3f} px, largest {np.nanmax(known[:, 1]):.3f} px")
+          f"{np.median(known[:, 0]):.0%} / {np.median(ignored[:, 0]):.0%} / {np.median(pinhole[:, 0]):.0%}); "
+          f"samples' RMS from the true curve: median {np.nanmedian(known[:, 1]):.3f} px, largest "
+          f"{np.nanmax(known[:, 1]):.3f} px")
     assert np.median(known[:, 0]) >= 0.9 and np.median(ignored[:, 0]) < 0.6
     assert np.mean(known[:, 0] >= 0.8) >= 0.5 and np.mean(ignored[:, 0] >= 0.8) <= 0.1
     assert np.nanmedian(known[:, 1]) <= 0.3 and np.nanmax(known[:, 1]) <= 0.5
