@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...solver.distortion import distort, undistort
+from ...solver.distortion import distort
+from ..detect.lens import undistort_or_keep
 from ..detect.segments import Detections, DetectOptions, detect_steps, detection_samples
 from ..jobs import Progress, run_inline
 from ..properties import LinePoseError, image_size, lens_intrinsics
@@ -173,12 +174,7 @@ def _segments(photo) -> tuple[np.ndarray, np.ndarray]:
 
 def _pinhole(photo, uv) -> np.ndarray:
     """Photo pixels (..., 2) in the undistorted pixels of the photo's lens (as given on a pinhole photo)."""
-    K = _lens(photo)
-    uv = np.asarray(uv, dtype=float)
-    if K is None:
-        return uv
-    out = undistort(K, uv)
-    return np.where(np.isfinite(out), out, uv)
+    return undistort_or_keep(_lens(photo), uv)
 
 
 def detection_at(photo, p, tol_px: float) -> int | None:

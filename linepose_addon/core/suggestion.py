@@ -24,11 +24,10 @@ import bpy
 import numpy as np
 
 from ...solver import Intrinsics
-from ...solver.distortion import undistort
 from ..camera import blender_matrix_world_to_pose
 from ..detect import align as _align
 from ..detect import grow as _grow
-from ..detect.lens import LensLines, pinhole, pinhole_detections, pinhole_lines
+from ..detect.lens import LensLines, pinhole, pinhole_detections, pinhole_lines, undistort_or_keep
 from ..detect.lines3d import CandidateOptions, MeshEdges, candidate_lines
 from ..detect.segments import Detections
 from ..detect.visibility import depth_map, visible_pieces
@@ -176,9 +175,9 @@ def start_pose(photo, D, model: Model, K, *, from_camera: bool = False, lens: In
 def _known(photo, p1, p2, tol_px: float = 2.0, lens: Intrinsics | None = None) -> bool:
     """Whether a 2D line of the photo, or a rejected suggestion, already covers the segment p1-p2 (photo px;
     compared in the undistorted pixels of ``lens``, where both are straight)."""
-    seg = _straight(lens, np.array([p1, p2], dtype=float))
+    seg = undistort_or_keep(lens, [p1, p2])
     for item in list(photo.lines_2d) + list(photo.rejected):
-        a, b = _straight(lens, np.array([item.p1, item.p2], dtype=float))
+        a, b = undistort_or_keep(lens, [tuple(item.p1), tuple(item.p2)])
         d = b - a
         ln = float(np.hypot(*d))
         if ln < 1e-9:
@@ -191,14 +190,6 @@ def _known(photo, p1, p2, tol_px: float = 2.0, lens: Intrinsics | None = None) -
         if min(t[1], ln) - max(t[0], 0.0) >= 0.5 * (t[1] - t[0]):
             return True
     return False
-
-
-def _straight(lens: Intrinsics | None, uv: np.ndarray) -> np.ndarray:
-    """Photo pixels (..., 2) undistorted by ``lens`` (as given without one, or where it has no pinhole point)."""
-    if lens is None:
-        return uv
-    out = undistort(lens, uv)
-    return np.where(np.isfinite(out), out, uv)
 
 
 def _detections(photo, curved: bool) -> tuple[Detections, bool]:

@@ -19,7 +19,7 @@ from ...solver import Intrinsics
 from ...solver.distortion import undistort
 from .segments import Detections
 
-__all__ = ("LensLines", "pinhole", "pinhole_detections", "pinhole_lines")
+__all__ = ("LensLines", "pinhole", "pinhole_detections", "pinhole_lines", "undistort_or_keep")
 
 
 def pinhole(K: Intrinsics) -> Intrinsics:
@@ -27,12 +27,14 @@ def pinhole(K: Intrinsics) -> Intrinsics:
     return K.with_distortion((0.0, 0.0, 0.0)) if K.has_distortion else K
 
 
-def _undistort_finite(K: Intrinsics, uv: np.ndarray) -> np.ndarray:
-    """:func:`solver.distortion.undistort`, with the rare point that has no pinhole point kept where it is."""
+def undistort_or_keep(K: Intrinsics | None, uv) -> np.ndarray:
+    """Photo pixels (..., 2) in the undistorted pixels of ``K`` (``solver.distortion.undistort``), the rare point
+    that has no pinhole point kept where it is; as given (a float array) when K is None or has no distortion."""
+    uv = np.asarray(uv, dtype=float)
+    if K is None or not K.has_distortion:
+        return uv
     out = undistort(K, uv)
-    bad = ~np.isfinite(out)
-    out[bad] = np.asarray(uv, dtype=float)[bad]
-    return out
+    return np.where(np.isfinite(out), out, uv)
 
 
 def pinhole_detections(D: Detections, K: Intrinsics) -> Detections:
@@ -40,8 +42,8 @@ def pinhole_detections(D: Detections, K: Intrinsics) -> Detections:
     there; strength, contrast and the order stay. ``D`` itself when K has no distortion."""
     if not K.has_distortion:
         return D
-    p1, p2 = _undistort_finite(K, D.p1), _undistort_finite(K, D.p2)
-    pts = _undistort_finite(K, D.points) if len(D.points) else D.points
+    p1, p2 = undistort_or_keep(K, D.p1), undistort_or_keep(K, D.p2)
+    pts = undistort_or_keep(K, D.points) if len(D.points) else D.points
     return Detections(p1, p2, D.strength, D.contrast, np.hypot(*(p2 - p1).T), D.rms_px, pts, D.offsets, D.shape,
                       D.seconds)
 
@@ -49,7 +51,7 @@ def pinhole_detections(D: Detections, K: Intrinsics) -> Detections:
 def pinhole_lines(K: Intrinsics, lines_2d) -> np.ndarray:
     """(N, 2, 2) the 2D lines' ends (N, 2, 2) photo px in undistorted pixels of ``K``."""
     L = np.asarray(lines_2d, dtype=float).reshape(-1, 2, 2)
-    return _undistort_finite(K, L) if K.has_distortion and len(L) else L
+    return undistort_or_keep(K, L) if len(L) else L
 
 
 @dataclass(frozen=True)

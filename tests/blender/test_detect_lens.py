@@ -125,11 +125,7 @@ class Truth:
 
     def distances(self, pts, w1, w2) -> np.ndarray:
         """(M,) distance (px) of the photo points (M, 2) from the true curve of the 3D line w1-w2."""
-        c = self.curve(w1, w2)
-        a, d = c[:-1], np.diff(c, axis=0)
-        q = np.asarray(pts, dtype=float)[:, None, :]
-        s = np.clip(np.einsum("ijk,jk->ij", q - a, d) / np.maximum(np.einsum("jk,jk->j", d, d), 1e-12), 0, 1)
-        return np.hypot(*(a + s[..., None] * d - q).transpose(2, 0, 1)).min(axis=1)
+        return _curve_distance(self.curve(w1, w2), pts)
 
     def sagitta(self, w1, w2) -> float:
         """How far (px) the true curve bows from its chord."""
