@@ -27,7 +27,7 @@ from ...solver import Intrinsics
 from ..camera import blender_matrix_world_to_pose
 from ..detect import align as _align
 from ..detect import grow as _grow
-from ..detect.lens import LensLines, pinhole, pinhole_detections, pinhole_lines, undistort_or_keep
+from ..detect.lens import LensLines, pinhole, pinhole_detections, pinhole_frame, pinhole_lines, undistort_or_keep
 from ..detect.lines3d import CandidateOptions, MeshEdges, candidate_lines
 from ..detect.segments import Detections
 from ..detect.visibility import depth_map, visible_pieces
@@ -255,7 +255,8 @@ def suggest_pairs(scene, photo, *, objects=None, options: _grow.GrowOptions | No
     """
     run = _prepare(scene, photo, objects, from_camera)
     model, D, Dp, st = run.model, run.D, run.Dp, run.start
-    rd = _grow.suggest(Dp, model.lines, model.triangles, run.K, st.R, st.t, st.cov, options)
+    frame = pinhole_frame(run.lens) if run.lens is not None else None
+    rd = _grow.suggest(Dp, model.lines, model.triangles, run.K, st.R, st.t, st.cov, options, frame=frame)
     if not len(rd.visible):
         raise LinePoseError("No model edge is in view of the camera")
     M = rd.matches

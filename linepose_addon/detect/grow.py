@@ -155,17 +155,22 @@ class Round:
 
 def suggest(D: Detections, lines_3d: np.ndarray, triangles: np.ndarray | None, K: Intrinsics, R, t,
             cov: np.ndarray, opts: GrowOptions | None = None, depth: np.ndarray | None = None,
-            exclude_segments=None) -> Round:
+            exclude_segments=None, frame: tuple | None = None) -> Round:
     """One round of matching at the pose (R, t) with covariance ``cov`` (see the module docstring).
 
     triangles (T, 3, 3): the scene's world triangles for the depth test (None: no occlusion), or a ready
-    ``depth`` (H, W) map of this pose.
+    ``depth`` (H, W) map of this pose (of ``frame``'s intrinsics when given). ``frame``: (pinhole intrinsics,
+    offset (2,) of their pixels from K's) to project and depth-test in instead of K's own frame
+    (:func:`.lens.pinhole_frame`); the seen pieces come back in K's pixels.
     """
     opts = opts or GrowOptions()
     t0 = time.perf_counter()
+    Kf, off = frame if frame is not None else (K, None)
     if depth is None and triangles is not None and len(triangles):
-        depth = depth_map(triangles, R, t, K)
-    V = visible_pieces(lines_3d, R, t, K, depth, min_px=opts.min_piece_px)
+        depth = depth_map(triangles, R, t, Kf)
+    V = visible_pieces(lines_3d, R, t, Kf, depth, min_px=opts.min_piece_px)
+    if off is not None and off.any():
+        V = VisibleLines(V.line, V.s0, V.s1, V.q1 - off, V.q2 - off)
     sigma = line_sigma(R, t, K, cov, lines_3d, V)
     M = match_lines(V, D, sigma, opts.match, exclude_segments=exclude_segments)
     return Round(V, sigma, M, time.perf_counter() - t0)
@@ -227,9 +232,10 @@ def grow(D: Detections, lines_3d: np.ndarray, triangles, K: Intrinsics, R, t, *,
     rounds, solves, secs, cpu = [], [], [], []
     line = seg = np.zeros(0, np.int64)
     prev = set()
+    frame = lens.frame if lens is not None else None
     for _ in range(opts.rounds):
         t0, c0 = time.perf_counter(), time.process_time()
-        rd = suggest(D, L3, triangles, K, R, t, cov, opts)
+        rd = suggest(D, L3, triangles, K, R, t, cov, opts, frame=frame)
         M = rd.matches
         L2 = np.concatenate([F2, np.stack([D.p1[M.segment], D.p2[M.segment]], axis=1)])
         L3all = np.concatenate([F3, lines_under(L3[M.line], D.p1[M.segment], D.p2[M.segment], R, t, K)])

@@ -6,7 +6,9 @@ Projection, the depth test, the gates, aligning a rough camera and the pose cova
 straight image line. On a distorted photo they run in UNDISTORTED pixels: the detections' ends and points are
 undistorted (:func:`pinhole_detections`) and the model edges projected with the same intrinsics without the
 distortion (:func:`pinhole`). The solves go through the lens instead: the pairs' 2D lines are the detections'
-samples in the photo's (distorted) pixels (:class:`LensLines`), and the solver applies the distortion.
+samples in the photo's (distorted) pixels (:class:`LensLines`), and the solver applies the distortion. The photo
+of a barrel lens shows more than its pinhole frame: the model edges are projected and depth-tested in a pinhole
+frame grown to the photo's undistorted extent (:func:`pinhole_frame`), so edges near its border are matched too.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from ...solver import Intrinsics
 from ...solver.distortion import undistort
 from .segments import Detections
 
-__all__ = ("LensLines", "pinhole", "pinhole_detections", "pinhole_lines", "undistort_or_keep")
+__all__ = ("LensLines", "pinhole", "pinhole_detections", "pinhole_frame", "pinhole_lines", "undistort_or_keep")
 
 
 def pinhole(K: Intrinsics) -> Intrinsics:
@@ -54,6 +56,23 @@ def pinhole_lines(K: Intrinsics, lines_2d) -> np.ndarray:
     return undistort_or_keep(K, L) if len(L) else L
 
 
+def pinhole_frame(K: Intrinsics, n: int = 64) -> tuple[Intrinsics, np.ndarray]:
+    """(pinhole intrinsics whose frame holds the whole photo of ``K`` undistorted, offset (2,) of their pixels
+    from those of :func:`pinhole` (K)): ``pinhole(K)`` and (0, 0) when the photo's undistorted extent lies inside
+    its own frame (no distortion, or pincushion)."""
+    W, H = K.width, K.height
+    s = np.linspace(0.0, 1.0, n)
+    border = np.concatenate([np.stack([s * W, np.zeros(n)], 1), np.stack([s * W, np.full(n, float(H))], 1),
+                             np.stack([np.zeros(n), s * H], 1), np.stack([np.full(n, float(W)), s * H], 1)])
+    u = undistort_or_keep(K, border)
+    lo = np.floor(np.minimum(u.min(axis=0), 0.0))
+    hi = np.ceil(np.maximum(u.max(axis=0), [W, H]))
+    if not K.has_distortion or ((lo >= 0).all() and (hi <= [W, H]).all()):
+        return pinhole(K), np.zeros(2)
+    Kf = Intrinsics(int(hi[0] - lo[0]), int(hi[1] - lo[1]), K.fx, K.fy, K.cx - lo[0], K.cy - lo[1])
+    return Kf, -lo
+
+
 @dataclass(frozen=True)
 class LensLines:
     """What a solve through the lens measures: the photo's intrinsics with their distortion, the samples (M_i, 2)
@@ -66,3 +85,8 @@ class LensLines:
     def lines_2d(self, segments) -> list:
         """The 2D lines of a solve: the fixed pairs' samples, then those of the detections ``segments``."""
         return list(self.fixed) + [self.samples[int(s)] for s in segments]
+
+    @property
+    def frame(self) -> tuple[Intrinsics, np.ndarray]:
+        """:func:`pinhole_frame` of the lens."""
+        return pinhole_frame(self.K)

@@ -354,3 +354,23 @@ def test_pinhole_detection_unchanged_by_the_lens_path(linepose):
     for f in ("p1", "p2", "strength", "contrast", "length", "rms_px", "points", "offsets"):
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
     assert a.lens is None and b.lens is None
+
+
+def test_pinhole_frame_holds_the_undistorted_photo(linepose, lens):
+    """Matching projects the model in a pinhole frame grown to the whole undistorted photo (barrel: it shows more
+    than its pinhole frame); a pinhole or pincushion photo keeps its own frame."""
+    from importlib import import_module
+
+    L = import_module(linepose.__name__ + ".linepose_addon.detect.lens")
+    K, dist = lens
+    Kf, off = L.pinhole_frame(K)
+    s = np.linspace(0.0, 1.0, 200)[:, None]
+    border = np.concatenate([s * [K.width, 0.0], s * [K.width, 0.0] + [0.0, K.height], s * [0.0, K.height],
+                             s * [0.0, K.height] + [K.width, 0.0]])
+    u = dist.undistort(K, border) + off
+    assert (u >= -1e-9).all() and (u <= [Kf.width + 1e-9, Kf.height + 1e-9]).all()
+    assert off.min() > 40 and not Kf.has_distortion and (Kf.fx, Kf.cx - off[0]) == (K.fx, K.cx)
+    P = K.with_distortion((0.0, 0.0, 0.0))
+    assert L.pinhole_frame(P)[0] == P and not L.pinhole_frame(P)[1].any()
+    pin = K.with_distortion((0.1, 0.0, 0.0))
+    assert L.pinhole_frame(pin)[0] == P and not L.pinhole_frame(pin)[1].any()
