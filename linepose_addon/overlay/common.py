@@ -108,3 +108,13 @@ def region_to_image(region, size, x, y):
 def image_to_region(region, size, px, py):
     """Photo pixel -> region pixel (not clipped: may lie outside the region)."""
     return region.view2d.view_to_region(px / size[0], 1.0 - py / size[1], clip=False)
+
+
+def image_to_region_map(region, size):
+    """The Image Editor's photo pixel -> region pixel map as a function of (px, py), for many points: the view is
+    a zoom and a pan, so two :func:`image_to_region` calls give it exactly."""
+    w, h = float(size[0]), float(size[1])
+    x0, y0 = image_to_region(region, size, 0.0, 0.0)
+    x1, y1 = image_to_region(region, size, w, h)
+    sx, sy = (x1 - x0) / w, (y1 - y0) / h
+    return lambda px, py: (x0 + sx * px, y0 + sy * py)

@@ -73,6 +73,10 @@ def test_region_image_conversion_convention(mods):
     for r in (_Region(), _Region(-300.0, 77.0, 1800.0)):
         x, y = common.image_to_region(r, size, 123.25, 45.5)
         assert common.region_to_image(r, size, x, y) == pytest.approx((123.25, 45.5))
+        # the map for many points (the detections overlay) is the same as one call per point
+        to_reg = common.image_to_region_map(r, size)
+        for q in ((0.0, 0.0), (400.0, 300.0), (123.25, 45.5), (-20.0, 310.0)):
+            assert to_reg(*q) == pytest.approx(common.image_to_region(r, size, *q))
 
 
 def test_hit_test_endpoint_body_and_miss(scene, mods):

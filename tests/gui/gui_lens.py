@@ -11,9 +11,10 @@ blur, noise, JPEG at quality 80), so the board's long grid lines are visibly cur
    too: each must snap along its whole length (its samples from end to end, on the curve);
 3. the lines are paired with the board's world lines; Solve (its button): the estimated k1 with σ in the report;
    the reprojected world lines are curves lying on the curved edges (measured against the true curves);
-4. Look Through (its button), the 3D Viewport in wireframe: the board's edges over the undistorted background,
+4. Detect Lines through the solved lens: the grid lines come out whole, drawn along their curves;
+5. Look Through (its button), the 3D Viewport in wireframe: the board's edges over the undistorted background,
    screenshots of the whole frame and of its four corners;
-5. Blender's own undistortion, the one Render Undistorted shows: a photo of round dots (in the pinhole image)
+6. Blender's own undistortion, the one Render Undistorted shows: a photo of round dots (in the pinhole image)
    at 3D points whose projections spread over the whole frame, seen through the solved lens, gets a Movie Clip
    with the camera's intrinsics (``camera.set_clip_intrinsics``), and the Movie Clip Editor's Build Proxy writes
    it undistorted
@@ -240,6 +241,37 @@ def pair_and_solve(img):
     yield 1.5
 
 
+def detect_curved(img):
+    """Detect Lines through the solved lens: the board's long grid lines come out whole, drawn along their curve
+    (through their samples)."""
+    with override(img):
+        res = bpy.ops.linepose.detect_lines()
+    p = photo()
+    n_curved = sum(1 for d in p.detections if len(d.samples) > 2)
+    longest = max((math.dist(d.p1, d.p2) for d in p.detections), default=0.0)
+    ST["detect"] = {"result": sorted(res), "detections": len(p.detections), "with_samples": n_curved,
+                    "longest_px": round(longest, 1)}
+    log(f"detect: {ST['detect']}")
+    yield 1.5
+    img.spaces.active.show_region_ui = False
+    yield 1.0
+    with override(img):
+        bpy.ops.image.view_all(fit_view=True)
+    yield 1.5
+    shot("detected_curved")
+    reg = region(img)
+    size = tuple(p.image.size)
+    a = guilib.screen_of(reg, size, (0, 0))
+    b = guilib.screen_of(reg, size, size)
+    crop(last_shot(), os.path.join(OUT, "crop_photo_detections.png"), (a[0], a[1], b[0], b[1]))
+    with override(img):
+        bpy.ops.linepose.clear_detections()
+    img.spaces.active.show_region_ui = True
+    yield 1.0
+    mod("linepose_addon.editors").frame_image(win(), img)
+    yield 1.5
+
+
 def look_through(img, v3d):
     low = yield from guilib.scan_bottom(img)
     before = reports()
@@ -381,6 +413,7 @@ def scenario():
     img, v3d = area('IMAGE_EDITOR'), area('VIEW_3D')
     yield from draw_lines(img)
     yield from pair_and_solve(img)
+    yield from detect_curved(img)
     yield from look_through(img, v3d)
     yield from blender_undistortion()
     R["all_reports"] = reports()

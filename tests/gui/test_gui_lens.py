@@ -28,10 +28,14 @@ def test_distorted_photo_in_real_window(gui_inputs):  # noqa: F811 (the fixture)
     assert sv["angle_error_deg"] < 0.5, sv
     for name, e in st["reprojections"].items():
         assert e["n_points"] > 10 and e["max_px"] < 1.5, (name, e)
-    # 4: Look Through: the camera's background is the photo as a Movie Clip, shown undistorted
+    # 4: Detect Lines through the solved lens: detections carry samples along their curves, long ones among them
+    d = st["detect"]
+    assert d["result"] == ["FINISHED"] and d["detections"] > 10 and d["with_samples"] == d["detections"], d
+    assert d["longest_px"] > 250, d
+    # 5: Look Through: the camera's background is the photo as a Movie Clip, shown undistorted
     lk = st["look"]
     assert lk["perspective"] == 'CAMERA' and lk["backgrounds"] == ['MOVIE_CLIP'] and lk["undistorted"] == [True]
-    # 5: Blender's own undistortion of the clip puts every dot where the camera sees its 3D point
+    # 6: Blender's own undistortion of the clip puts every dot where the camera sees its 3D point
     u = st["undistortion"]
     assert u["n_dots"] >= 60 and len(u["corners_px"]) == 4, u
     assert u["max_px"] <= 0.05, u
