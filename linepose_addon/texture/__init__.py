@@ -13,6 +13,7 @@
 - ``nodes``      the shader-node builder: one projection node group per photo, the blend of several
 - ``materials``  the projection material on an object and the bookkeeping of its original materials
 - ``uv``         the UV map to bake into (Smart UV Project if asked) and its island mask
+- ``png``        writing the baked texture (Blender's colour conversion) and the coverage mask as PNG
 
 This package imports nothing itself, so the pure modules load without bpy.
 """
