@@ -32,7 +32,6 @@ def _rotate(R, p, f: float) -> np.ndarray:
     return (np.eye(3) + np.sin(th) * Kx + (1.0 - np.cos(th)) * (Kx @ Kx)) @ R
 
 
-
 def main_directions(lines_3d: np.ndarray, weights: np.ndarray | None = None, max_directions: int = 8,
                     tol_deg: float = 1.0) -> np.ndarray:
     """(k, 3) unit 3D directions shared by the most line length (``weights``: per line, default its length),

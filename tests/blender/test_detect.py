@@ -21,12 +21,16 @@ import detect_synthetic
 import numpy as np
 import pytest
 
+_MODULES = ("edges", "components", "segments", "records", "linking", "fitting", "splitting", "merging", "ranking",
+            "samples", "lines3d", "visibility", "matching", "grow", "align", "align_options", "nelder_mead",
+            "vanishing", "translation", "lens")
+
 
 @pytest.fixture(scope="module")
 def det(linepose):
     name = linepose.__name__ + ".linepose_addon.detect."
     return {m: importlib.import_module(name + m)
-            for m in ("edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align", "lens")}
+            for m in _MODULES}
 
 
 def _errors(D, edges, min_len=20.0):
@@ -314,5 +318,4 @@ def test_pure_modules_import_only_numpy(det):
                 assert node.module.split(".")[0] in allowed, (mod.__name__, node.module)
             elif isinstance(node, ast.ImportFrom):
                 assert node.module is None or node.module.split(".")[0] in {
-                    "edges", "components", "segments", "lines3d", "visibility", "matching", "grow", "align", "lens",
-                    "solver", "texture", "core"}, (mod.__name__, node.module)
+                    *_MODULES, "solver", "texture", "core"}, (mod.__name__, node.module)
