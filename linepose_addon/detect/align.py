@@ -66,12 +66,11 @@ def align_pose(D: Detections, lines_3d: np.ndarray, V: VisibleLines, K: Intrinsi
     for _attempt in range(opts.restarts + 1):
         for vanishing in (True, False):     # two ways of choosing the candidates; the better-supported wins
             found = translation_search(D, ends, R1, start, K, radius, opts, vanishing)
-            if best is None or found[1] > best[1]:
+            if best is None or found.support > best.support:
                 best = found
-            if best[1] >= opts.good_support:
+            if best.support >= opts.good_support:
                 break
-        if best[1] >= opts.good_support:
+        if best.support >= opts.good_support:
             break
-        start = best[0]                     # search again around the best so far: other candidates rank first
-    t1, support, n, pieces, segs = best
-    return AlignResult(R1, t1, vp, support, n, V.line[pieces], segs)
+        start = best.translation            # search again around the best so far: other candidates rank first
+    return AlignResult(R1, best.translation, vp, best.support, best.hypotheses, V.line[best.pieces], best.segments)

@@ -21,7 +21,7 @@ from .align_options import AlignOptions
 from .records import Detections
 from .visibility import project
 
-__all__ = ("translation_search",)
+__all__ = ("TranslationFit", "translation_search")
 
 
 @dataclass
@@ -145,9 +145,20 @@ def _triplets(C: _Candidates, starts: np.ndarray, length: np.ndarray,
     return H, len(H)
 
 
+@dataclass(frozen=True)
+class TranslationFit:
+    """What :func:`translation_search` found."""
+
+    translation: np.ndarray     #: (3,) t under the fixed rotation
+    support: float              #: share of the seen model pieces it explains (weighted)
+    hypotheses: int             #: hypotheses scored
+    pieces: np.ndarray          #: (k,) the model pieces it explains
+    segments: np.ndarray        #: (k,) the detected segments explaining them
+
+
 def translation_search(D: Detections, ends: np.ndarray, R, t, K: Intrinsics, radius_m: float,
-                       opts: AlignOptions | None = None, vanishing: bool = True) -> tuple:
-    """(t, support share, hypotheses scored, pieces (k,), segments (k,) it explains): the translation under the
+                       opts: AlignOptions | None = None, vanishing: bool = True) -> TranslationFit:
+    """The translation (a :class:`TranslationFit`) under the
     fixed rotation R that explains the most seen model pieces (``ends`` (P, 2, 3) world), within ``radius_m``
     of t; ``vanishing`` chooses how candidates are found (see :func:`_candidates`).
 
@@ -163,13 +174,13 @@ def translation_search(D: Detections, ends: np.ndarray, R, t, K: Intrinsics, rad
     C = _candidates(D, ends, R, t, K, opts, vanishing)
     none = np.zeros(0, dtype=np.int64)
     if not len(C.piece):
-        return t, 0.0, 0, none, none
+        return TranslationFit(t, 0.0, 0, none, none)
     q, _ = project(R, t, K, ends)
     w_piece = np.minimum(np.hypot(*(q[:, 1] - q[:, 0]).T), 200.0)
     starts = np.concatenate([[0], np.nonzero(np.diff(C.piece))[0] + 1])
     H, n = _triplets(C, starts, w_piece[C.piece[starts]], opts)
     if not n:
-        return t, 0.0, 0, none, none
+        return TranslationFit(t, 0.0, 0, none, none)
     g = C.g.mean(axis=1)
     rhs = -C.c.mean(axis=1)
     A = g[H]
@@ -177,7 +188,7 @@ def translation_search(D: Detections, ends: np.ndarray, R, t, K: Intrinsics, rad
     T = np.linalg.solve(A[ok], rhs[H][ok][..., None])[..., 0]
     T = T[np.linalg.norm(T - t, axis=1) <= radius_m]
     if not len(T):
-        return t, 0.0, n, none, none
+        return TranslationFit(t, 0.0, n, none, none)
     sup = _informative_support(_grid_hits(C, starts, T, opts.inlier_px), w_piece[C.piece[starts]])
     # the best few distinct hypotheses, judged with the segments' extent too
     order = np.argsort(-sup)
@@ -197,7 +208,7 @@ def translation_search(D: Detections, ends: np.ndarray, R, t, K: Intrinsics, rad
         score2, use2 = _consensus(C, D, ends, R, cand[None], K, opts)
         if score2[0] >= score[0]:
             best, score, use = cand, score2, use2[0]
-    return best, float(score[0]), n, C.piece[use], C.seg[use]
+    return TranslationFit(best, float(score[0]), n, C.piece[use], C.seg[use])
 
 
 def _consensus(C: _Candidates, D: Detections, ends: np.ndarray, R, T: np.ndarray, K: Intrinsics,
