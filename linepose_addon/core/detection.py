@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..detect.segments import Detections, DetectOptions, detect_steps
+from ..image_pixels import image_array
 from ..jobs import Progress, run_inline
 from ..properties import LinePoseError, image_size
-from ..snapping import image_array
 from ..texture.colour import srgb_decode
 
 

@@ -13,6 +13,7 @@ from ...solver import SolverError
 from ...solver.distortion import undistort
 from .. import headless, snapping
 from ..bow import bow_test, bow_text
+from ..image_pixels import image_array
 from ..overlay.common import image_to_region
 from ..properties import LensError, LinePoseError, lens_intrinsics, new_uid, photo_distortion
 from . import hit
@@ -225,7 +226,7 @@ def _bow_of(photo, line, lens):
     if lens is not None and len(samples) >= 5:
         return bow_test(undistort(lens, samples), frame_diagonal_px=float(np.hypot(lens.width, lens.height)))
     try:
-        return snapping.edge_bow(snapping.image_array(photo.image), tuple(line.p1), tuple(line.p2), lens=lens)
+        return snapping.edge_bow(image_array(photo.image), tuple(line.p1), tuple(line.p2), lens=lens)
     except ValueError:              # the image has no pixels
         return None
 

@@ -2,7 +2,7 @@
 """Draw handlers of LinePose: the Image Editor overlay (2D lines, reprojections, residuals) and the 3D Viewport
 overlay (3D lines with pair numbers). Added on register, removed on unregister; they read everything from
 ``Scene.linepose`` on each draw, so they stay valid across file loads (a load_post handler also resets the line
-tool's state and the pixel cache of the snapping)."""
+tool's state and the photos' pixel cache)."""
 
 import bpy
 from bpy.app.handlers import persistent
@@ -21,12 +21,12 @@ def _safe(fn):
 
 @persistent
 def _on_load_post(*_args):
-    from .. import snapping
+    from .. import image_pixels
     from ..linetool import photo, state
     from . import timing
 
     state.reset()
-    snapping.clear_cache()
+    image_pixels.clear_cache()
     photo.clear_bows()
     timing.reset()
 

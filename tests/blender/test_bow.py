@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Curved lines (issue 14, point 6): a straight edge seen through a lens that is not pinhole bows, and the snap and
-solve reports say so (linepose_addon/snapping.py ``bow_test`` / ``edge_bow``, linetool/photo.py
+solve reports say so (linepose_addon/bow.py ``bow_test``, snapping/ ``edge_bow``, linetool/photo.py
 ``bowed_lines``, the Solve operator's report).
 
 - synthetic edges along circle arcs of known sagitta, and straight ones at random angles, with noise;
@@ -25,6 +25,11 @@ from lp_helpers import SAMPLE
 @pytest.fixture(scope="module")
 def snap(linepose):
     return importlib.import_module(linepose.__name__ + ".linepose_addon.snapping")
+
+
+@pytest.fixture(scope="module")
+def pixels(linepose):
+    return importlib.import_module(linepose.__name__ + ".linepose_addon.image_pixels")
 
 
 @pytest.fixture(scope="module")
@@ -114,13 +119,13 @@ def chess_photo(snap, tmp_path_factory):
     return path
 
 
-def _chess_array(snap, path):
+def _chess_array(pixels, path):
     img = bpy.data.images.load(path, check_existing=True)
-    return snap.image_array(img)
+    return pixels.image_array(img)
 
 
-def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, bow_mod, chess_photo):
-    arr = _chess_array(snap, chess_photo)
+def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, pixels, bow_mod, chess_photo):
+    arr = _chess_array(pixels, chess_photo)
     rng = np.random.default_rng(0)
     rows = []
     for name, world in cb.grid_lines()[1:-1]:
@@ -142,9 +147,9 @@ def test_chessboard_lines_through_a_barrel_lens_bow_as_the_lens_says(snap, bow_m
     assert len(bowed) >= len(rows) // 2
 
 
-def test_the_pinhole_sample_photos_raise_no_alarm(snap):
+def test_the_pinhole_sample_photos_raise_no_alarm(snap, pixels):
     for name in ("photo", "photo2"):
-        arr = snap.image_array(bpy.data.images.load(os.path.join(SAMPLE, f"{name}.jpg"), check_existing=True))
+        arr = pixels.image_array(bpy.data.images.load(os.path.join(SAMPLE, f"{name}.jpg"), check_existing=True))
         with open(os.path.join(SAMPLE, f"{name}_pairs.json")) as fh:
             pairs = json.load(fh)["pairs"]
         alarms = []

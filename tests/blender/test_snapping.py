@@ -1,11 +1,11 @@
-"""Edge snapping (linepose_addon/snapping.py): accuracy on anti-aliased renders with known edges.
+"""Edge snapping (linepose_addon/snapping/): accuracy on anti-aliased renders with known edges.
 
-The pure function is loaded straight from its file (it imports no bpy); the bpy Image wrapper is checked
-with the bpy wheel (pixel rows bottom-first in Blender -> top-first here).
+The pure modules are loaded from their files (they import no bpy); the bpy Image reader (image_pixels.py) is
+checked with the bpy wheel (pixel rows bottom-first in Blender -> top-first here).
 Run with -s to see the measured RMS figure.
 """
 
-import importlib.util
+import importlib
 import pathlib
 import sys
 import types
@@ -16,23 +16,19 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-def _load_snapping():
-    """snapping.py and the pure module it imports (bow.py), from their files, as a package of their own whose
-    __init__ never runs (so no bpy)."""
+def _load_pure(module):
+    """``linepose_addon.<module>`` and the pure modules it imports (the snapping package, bow.py, image_pixels.py),
+    from their files, under a package of their own whose __init__ never runs (so no bpy)."""
     name = "linepose_pure_under_test"
-    if name + ".snapping" in sys.modules:
-        return sys.modules[name + ".snapping"]
-    pkg = types.ModuleType(name)
-    pkg.__path__ = [str(ROOT / "linepose_addon")]
-    sys.modules[name] = pkg
-    spec = importlib.util.spec_from_file_location(name + ".snapping", ROOT / "linepose_addon" / "snapping.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    if name not in sys.modules:
+        pkg = types.ModuleType(name)
+        pkg.__path__ = [str(ROOT / "linepose_addon")]
+        sys.modules[name] = pkg
+    return importlib.import_module(f"{name}.{module}")
 
 
-snapping = _load_snapping()
+snapping = _load_pure("snapping")
+image_pixels = _load_pure("image_pixels")
 
 
 def render_polygons(w, h, polys, ss=8, bg=0.15, noise=0.01, seed=0):
@@ -183,7 +179,7 @@ def test_blender_pixels_rows_are_flipped():
     top_first[0, :, :3] = (1.0, 0.5, 0.25)        # the top row is coloured
     top_first[..., 3] = 1.0
     blender_order = top_first[::-1].ravel()       # Blender stores the bottom row first
-    a = snapping.array_from_pixels(blender_order, w, h, 4)
+    a = image_pixels.array_from_pixels(blender_order, w, h, 4)
     assert a.shape == (h, w, 3)
     assert np.allclose(a[0], (1.0, 0.5, 0.25)) and np.allclose(a[1:], 0.0)
 
@@ -281,8 +277,8 @@ def test_snap_accuracy_on_cycles_render(tmp_path):
     assert len(segs) >= 6
     im = bpy.data.images.load(path)
     try:
-        snapping.clear_cache()
-        img = snapping.image_array(im)
+        image_pixels.clear_cache()
+        img = image_pixels.image_array(im)
         rng = np.random.default_rng(3)
         errs, n_snapped, n_total = [], 0, 0
         for a, b in segs:
@@ -303,7 +299,7 @@ def test_snap_accuracy_on_cycles_render(tmp_path):
         assert rms <= 0.3
     finally:
         bpy.data.images.remove(im)
-        snapping.clear_cache()
+        image_pixels.clear_cache()
         bpy.ops.wm.read_homefile(use_empty=True)
 
 
@@ -316,17 +312,17 @@ def test_bpy_image_wrapper_orientation():
     im = bpy.data.images.new("snap_test", w, h, alpha=True, float_buffer=True)
     try:
         im.pixels.foreach_set(rgba[::-1].ravel())
-        snapping.clear_cache()
-        a = snapping.image_array(im)
+        image_pixels.clear_cache()
+        a = image_pixels.image_array(im)
         assert a.shape == (h, w, 3)
         assert np.allclose(a[..., 1], img, atol=1e-4)
-        assert snapping.image_array(im) is a           # cached
+        assert image_pixels.image_array(im) is a           # cached
         r = snapping.snap_on_image(im, (20.0, 33.0), (140.0, 28.0))
         assert r.snapped, r.reason
         assert abs(r.p1[1] - 30.4) < 0.15 and abs(r.p2[1] - 30.4) < 0.15
     finally:
         bpy.data.images.remove(im)
-        snapping.clear_cache()
+        image_pixels.clear_cache()
 
 
 def test_snapping_on_the_sample_photos():
@@ -351,8 +347,8 @@ def test_snapping_on_the_sample_photos():
         pairs = json.loads((sample / cam["pairs"]).read_text())["pairs"]
         im = bpy.data.images.load(str(sample / cam["photo"]))
         try:
-            snapping.clear_cache()
-            img = snapping.image_array(im)
+            image_pixels.clear_cache()
+            img = image_pixels.image_array(im)
             for off in (1.5, 4.0):
                 rng = np.random.default_rng(11)
                 drawn, final, n_snapped = [], [], 0
@@ -375,5 +371,5 @@ def test_snapping_on_the_sample_photos():
                 assert rms_f < rms_d, report[-1]
         finally:
             bpy.data.images.remove(im)
-            snapping.clear_cache()
+            image_pixels.clear_cache()
     print("\nsnapping on the sample photos: " + "; ".join(report))

@@ -20,7 +20,7 @@ PKG = "bl_ext.user_default.linepose.linepose_addon"
 def mods(linepose):
     return {name: importlib.import_module(f"{linepose.__name__}.linepose_addon.{name}") for name in
             ("operators.draw", "linetool.photo", "operators.ui_ops", "overlay.common", "overlay.image_overlay",
-             "overlay.timing", "overlay.curves", "headless", "panels", "snapping")}
+             "overlay.timing", "overlay.curves", "headless", "panels", "image_pixels")}
 
 
 class _View2D:
@@ -118,7 +118,7 @@ def test_snap_line_follows_the_toggle(scene, mods):
     import bpy
 
     tool = mods["linetool.photo"]
-    snapping = mods["snapping"]
+    pixels = mods["image_pixels"]
     new_uid = importlib.import_module(f"{PKG}.properties").new_uid
     photo = _photo_with_image(bpy, scene, 200, 150)
     w, h = 200, 150
@@ -128,7 +128,7 @@ def test_snap_line_follows_the_toggle(scene, mods):
     rgba = np.ones((h, w, 4), np.float32)
     rgba[..., :3] = row[None, :, None]
     photo.image.pixels.foreach_set(rgba[::-1].ravel())
-    snapping.clear_cache()
+    pixels.clear_cache()
     ln = _add_line(photo, new_uid, (82.5, 20.0), (78.0, 130.0))
     scene.linepose.snap_edges = False
     assert tool.snap_line(scene, photo, ln) == ""
@@ -138,7 +138,7 @@ def test_snap_line_follows_the_toggle(scene, mods):
     assert "snapped" in msg, msg
     assert ln.p1[0] == pytest.approx(80.3, abs=0.15) and ln.p2[0] == pytest.approx(80.3, abs=0.15)
     assert ln.p1[1] == pytest.approx(20.0, abs=0.5)
-    snapping.clear_cache()
+    pixels.clear_cache()
 
 
 @pytest.fixture
