@@ -64,7 +64,6 @@ def _may_curve(res: SnapResult) -> bool:
     return (res.bow is not None and res.bow.significant) or (not res.snapped and res.reason.startswith(LOW_COVERAGE))
 
 
-
 def snap_on_image(image, p1, p2, **kw) -> SnapResult:
     """:func:`refine_segment` on a bpy Image (pixels read once, cached)."""
     return refine_segment(image_array(image), p1, p2, **kw)
