@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Detect Lines: the straight edge segments of a photo, stored in the photo (``photo.detections``).
 
-The pixels are read once from the bpy Image (``snapping.image_array``: row 0 = top) and, for an 8-bit sRGB
+The pixels are read once from the bpy Image (``image_pixels.image_array``: row 0 = top) and, for an 8-bit sRGB
 image, decoded to linear light first: a camera's anti-aliased edge is symmetric in linear light, so its gradient
 peak (the sub-pixel edge) is not pulled towards the brighter side. The detector itself is pure NumPy
 (``linepose_addon.detect.segments``).
@@ -21,9 +21,9 @@ import numpy as np
 from ...solver.distortion import distort
 from ..detect.lens import undistort_or_keep
 from ..detect.segments import Detections, DetectOptions, detect_steps, detection_samples
+from ..image_pixels import image_array
 from ..jobs import Progress, run_inline
 from ..properties import LinePoseError, image_size, lens_intrinsics
-from ..snapping import image_array
 from ..texture.colour import srgb_decode
 from .pairs import set_line_samples
 
