@@ -75,7 +75,8 @@ def test_without_distortion_the_residual_is_the_pixel_distance_to_the_projected_
     r = SampleRows(S, pb.lines_3d, K).residuals(CameraState.of(pb.R, pb.t, K))
     ends = project_points(pb.R, pb.t, K, pb.lines_3d).reshape(-1, 2, 2)[S.line]
     d = ends[:, 1] - ends[:, 0]
-    dist = np.cross(d, S.uv - ends[:, 0]) / np.linalg.norm(d, axis=1)
+    v = S.uv - ends[:, 0]
+    dist = (d[:, 0] * v[:, 1] - d[:, 1] * v[:, 0]) / np.linalg.norm(d, axis=1)   # (NumPy 2 has no 2D np.cross)
     assert np.allclose(np.abs(r), np.abs(dist), atol=1e-9)
 
 
