@@ -51,6 +51,13 @@ def run_inline(steps, progress=None):
         last = item
 
 
+def resumed(first, steps):
+    """The job ``steps`` whose first Progress ``first`` was already taken (e.g. to report bad input before
+    starting it), with its result (which ``itertools.chain`` would drop)."""
+    yield first
+    return (yield from steps)
+
+
 def percent(fraction) -> int:
     """A Progress fraction as a whole percentage, 0..100."""
     return int(round(100.0 * min(max(float(fraction), 0.0), 1.0)))

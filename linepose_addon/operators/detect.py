@@ -11,6 +11,7 @@ from bpy.props import BoolProperty, FloatVectorProperty, IntProperty
 from .. import headless
 from ..core.detection import detect_lines_steps, options_from_settings, store_detections
 from ..core.suggestion import model_objects
+from ..jobs import resumed
 from ..properties import LinePoseError, new_uid
 from . import USER_ERRORS, poll_photo, progress, report_error
 
@@ -47,13 +48,6 @@ def _view_region(context, photo):
     return None
 
 
-def _resumed(first, steps):
-    """The job ``steps`` whose first Progress ``first`` was already taken, with its result (which
-    ``itertools.chain`` would drop)."""
-    yield first
-    return (yield from steps)
-
-
 class LINEPOSE_OT_detect_lines(bpy.types.Operator):
     """Find the straight edges of the active photo (or of a region of it); they show as a dim overlay"""
 
@@ -76,7 +70,7 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
         if context.window is None:
             return self.execute(context)
         if progress.running():
-            self.report({'WARNING'}, "A LinePose job is running: wait for it, or press Esc to cancel it")
+            self.report({'WARNING'}, progress.BUSY)
             return {'CANCELLED'}
         photo = headless.active_photo(context)
         try:
@@ -86,7 +80,7 @@ class LINEPOSE_OT_detect_lines(bpy.types.Operator):
         except USER_ERRORS as exc:
             return report_error(self, exc)
         name, done = photo.name, LINEPOSE_OT_detect_lines._store  # (the operator is gone when the job ends)
-        progress.start("Detect Lines", _resumed(first, steps), lambda D: done(name, D))
+        progress.start("Detect Lines", resumed(first, steps), lambda D: done(name, D))
         return {'FINISHED'}
 
     @staticmethod

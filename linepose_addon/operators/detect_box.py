@@ -5,8 +5,12 @@ job, like the sidebar's Detect Lines). The mouse wheel and middle button still z
 """
 
 import bpy
+import gpu
 
-from ..properties import image_size
+from ..overlay.common import region_to_image
+from ..overlay.detections import DETECTION
+from ..overlay.image_overlay import draw_segments
+from ..properties import active_photo, image_size
 from . import poll_photo, progress
 
 _HINT = "Detect Lines: drag a box around the edges to find  ·  Esc / right-click: cancel"
@@ -25,22 +29,14 @@ def box_region(a, b, size, min_px=3.0):
 
 
 def _draw_box(corners):
-    import gpu
-    from gpu_extras.batch import batch_for_shader
-
     if corners[0] is None or corners[1] is None:
         return
     (x0, y0), (x1, y1) = corners
-    ring = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-    sh = gpu.shader.from_builtin('POLYLINE_UNIFORM_COLOR')
+    ring = [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))]
+    ui = bpy.context.preferences.view.ui_scale
     gpu.state.blend_set('ALPHA')
-    for color, width in (((0, 0, 0, 0.8), 4.0), ((0.35, 0.85, 1.0, 1.0), 1.5)):   # a dark rim, the detection cyan
-        batch = batch_for_shader(sh, 'LINE_STRIP', {"pos": [(x, y, 0.0) for x, y in ring]})
-        sh.bind()
-        sh.uniform_float("viewportSize", gpu.state.viewport_get()[2:])
-        sh.uniform_float("lineWidth", width * bpy.context.preferences.view.ui_scale)
-        sh.uniform_float("color", color)
-        batch.draw(sh)
+    draw_segments(ring, (0, 0, 0), 4.0 * ui, alpha=0.8)              # a dark rim, then the detections' cyan
+    draw_segments(ring, DETECTION, 1.5 * ui)
     gpu.state.blend_set('NONE')
 
 
@@ -66,7 +62,7 @@ class LINEPOSE_OT_detect_lines_box(bpy.types.Operator):
             cls.poll_message_set("Show the photo in an Image Editor, then drag the box there")
             return False
         if progress.running():
-            cls.poll_message_set("A LinePose job is running: wait for it, or press Esc to cancel it")
+            cls.poll_message_set(progress.BUSY)
             return False
         return True
 
@@ -106,9 +102,6 @@ class LINEPOSE_OT_detect_lines_box(bpy.types.Operator):
         return next(r for r in self._area.regions if r.type == 'WINDOW')
 
     def _detect(self, context):
-        from ..overlay.common import region_to_image
-        from ..properties import active_photo
-
         photo = active_photo(context)
         corners = list(self._corners)
         self._end(context)

@@ -80,6 +80,9 @@ def draw_status_bar(header, _context):
     layout.template_status_info()
 
 
+BUSY = "A LinePose job is running: wait for it, or press Esc to cancel it"   #: why nothing else starts meanwhile
+
+
 def running() -> bool:
     """True while a LinePose job runs (another one cannot start)."""
     return bool(_CURRENT or _PENDING)

@@ -27,7 +27,7 @@ def _poll_mesh_and_photo(cls, context):
         cls.poll_message_set("No photo has a camera yet: solve a photo and create its camera")
         return False
     if progress.running():
-        cls.poll_message_set("A LinePose job is running: wait for it, or press Esc to cancel it")
+        cls.poll_message_set(progress.BUSY)
         return False
     return True
 

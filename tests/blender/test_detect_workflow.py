@@ -170,7 +170,7 @@ def test_detect_lines_as_a_job_says_its_steps_and_a_cancel_changes_nothing(hl, s
     # the operator's job: its first step taken in invoke (the checks), the rest run by the UI; its end stores
     op = importlib.import_module(linepose.__name__ + ".linepose_addon.operators.detect")
     steps = det.detect_lines_steps(photo, region=(0, 0, 900, 700), store=False)
-    D = jobs.run_inline(op._resumed(next(steps), steps))
+    D = jobs.run_inline(jobs.resumed(next(steps), steps))
     assert np.array_equal(D.p1, plain.p1)
     photo.detections.clear()
     kind, message = op.LINEPOSE_OT_detect_lines._store(photo.name, D)
