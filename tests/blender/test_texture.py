@@ -15,6 +15,7 @@ import bpy
 import make_sample  # examples/make_sample.py: the sample's truth helpers (texel positions, ray-cast visibility)
 import numpy as np
 import pytest
+from chessboard import look_at
 from lp_helpers import load_json
 from mathutils import Matrix, Vector
 
@@ -38,17 +39,6 @@ def _camera_from_pose(mods, scene, name, R, t, K):
     cam.matrix_world = mods["camera"].pose_to_blender_matrix_world(R, t)
     bpy.context.view_layer.update()
     return cam
-
-
-def _look_at(C, target):
-    """CV rotation world->camera looking from C at target (z forward, y down roughly along -Z world)."""
-    z = np.asarray(target, float) - C
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.stack([x, y, z])
-    return R, -R @ C
 
 
 # --- perspective correctness ---------------------------------------------------------------------------------
@@ -98,7 +88,7 @@ def test_projection_is_perspective_correct_per_texel(mods, scene, tmp_path, W, H
     obj = steep_quad(scene)
     K = solver.Intrinsics(width=W, height=H, fx=260.0, cx=cx, cy=cy)  # off-centre principal point
     C = np.array([0.5, -5.0, 2.0])
-    R, t = _look_at(C, np.array(obj.matrix_world @ Vector((3, 3, 0))))
+    R, t = look_at(C, np.array(obj.matrix_world @ Vector((3, 3, 0))))
     cam = _camera_from_pose(mods, scene, "cam", R, t, K)
     view = proj.PhotoView(name="coords", image=coords_image(W, H), camera=cam)
 
