@@ -224,17 +224,23 @@ def pair_and_solve(img):
     yield from guilib.press(need(top, "draw_lines"), "drawing button (stop)", lambda: not draw.STATE["running"])
     yield 1.0
     shot("solved_curved_reprojections")
-    img.spaces.active.show_region_ui = False            # the photo as large as the editor allows
+    yield from shot_photo_large(img, "solved_curved_reprojections_large", "crop_photo_reprojections.png")
+
+
+def shot_photo_large(img, name, crop_name):
+    """The photo as large as the editor allows (sidebar hidden): a screenshot ``name`` and its crop to the photo,
+    ``crop_name``; then the sidebar back and the photo framed beside it."""
+    img.spaces.active.show_region_ui = False
     yield 1.0
     with override(img):
         bpy.ops.image.view_all(fit_view=True)
     yield 1.5
-    shot("solved_curved_reprojections_large")
+    shot(name)
     reg = region(img)
-    size = tuple(p.image.size)
+    size = tuple(photo().image.size)
     a = guilib.screen_of(reg, size, (0, 0))
     b = guilib.screen_of(reg, size, size)
-    crop(last_shot(), os.path.join(OUT, "crop_photo_reprojections.png"), (a[0], a[1], b[0], b[1]))
+    crop(last_shot(), os.path.join(OUT, crop_name), (a[0], a[1], b[0], b[1]))
     img.spaces.active.show_region_ui = True
     yield 1.0
     mod("linepose_addon.editors").frame_image(win(), img)
@@ -253,23 +259,9 @@ def detect_curved(img):
                     "longest_px": round(longest, 1)}
     log(f"detect: {ST['detect']}")
     yield 1.5
-    img.spaces.active.show_region_ui = False
-    yield 1.0
-    with override(img):
-        bpy.ops.image.view_all(fit_view=True)
-    yield 1.5
-    shot("detected_curved")
-    reg = region(img)
-    size = tuple(p.image.size)
-    a = guilib.screen_of(reg, size, (0, 0))
-    b = guilib.screen_of(reg, size, size)
-    crop(last_shot(), os.path.join(OUT, "crop_photo_detections.png"), (a[0], a[1], b[0], b[1]))
+    yield from shot_photo_large(img, "detected_curved", "crop_photo_detections.png")
     with override(img):
         bpy.ops.linepose.clear_detections()
-    img.spaces.active.show_region_ui = True
-    yield 1.0
-    mod("linepose_addon.editors").frame_image(win(), img)
-    yield 1.5
 
 
 def look_through(img, v3d):
