@@ -43,11 +43,12 @@ def _draw(context):
     sug = [dets[s.detection] if 0 <= s.detection < len(dets) and len(photo.detections[s.detection].samples)
            else [to_reg(*s.p1), to_reg(*s.p2)] for s in photo.suggestions]
     if sug:
-        draw_segments(_pieces(sug), (0, 0, 0), 6.0 * ui, alpha=0.6)
+        sug_segments = _pieces(sug)
+        draw_segments(sug_segments, (0, 0, 0), 6.0 * ui, alpha=0.6)
         active = photo.active_suggestion_index
         if 0 <= active < len(sug):
             draw_segments(_pieces([sug[active]]), (1, 1, 1), 7.0 * ui, alpha=0.9)
-        draw_segments(_pieces(sug), SUGGESTION, 3.5 * ui, alpha=0.95)
+        draw_segments(sug_segments, SUGGESTION, 3.5 * ui, alpha=0.95)
         shown = 0
         for i, (line, s) in enumerate(zip(sug, photo.suggestions)):   # best first
             a, b = line[0], line[-1]
