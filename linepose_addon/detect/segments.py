@@ -28,6 +28,8 @@ importable from here too: this module is the front door of line detection.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ...solver import Intrinsics
@@ -104,8 +106,7 @@ def detect_steps(image, opts: DetectOptions | None = None, *, region=None, band_
         parts.append(edge_points(img, sigma=opts.sigma, min_contrast=opts.min_contrast, region=band))
     yield 0.9
     det = group_edge_points(EdgePoints.concat(parts, img.shape[:2]), opts, lens)
-    return Detections(det.p1, det.p2, det.strength, det.contrast, det.length, det.rms_px, det.points, det.offsets,
-                      det.shape, time.perf_counter() - t0, det.lens)
+    return dataclasses.replace(det, seconds=time.perf_counter() - t0)
 
 
 def detect_segments(image, opts: DetectOptions | None = None, *, region=None, lens: Intrinsics | None = None
